@@ -1,0 +1,80 @@
+"""Validation of values at kutta's boundaries.
+
+Each helper raises :class:`~kutta.errors.ParameterError` with a message that names the
+field, the value it got and what is allowed, and returns the value as a float otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from kutta.errors import ParameterError
+
+
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a float, refusing non-numbers, NaN and infinities."""
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a real number, got the boolean {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ParameterError(f"{name} must be finite, got {number!r}")
+    return number
+
+
+def positive(name: str, value: Any) -> float:
+    """Return ``value`` as a float, refusing anything that is not finite and > 0."""
+    number = finite(name, value)
+    if number <= 0.0:
+        raise ParameterError(f"{name} must be > 0, got {number!r}")
+    return number
+
+
+def non_negative(name: str, value: Any) -> float:
+    """Return ``value`` as a float, refusing anything that is not finite and >= 0."""
+    number = finite(name, value)
+    if number < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {number!r}")
+    return number
+
+
+def positive_int(name: str, value: Any) -> int:
+    """Return ``value`` as an int, refusing non-integers and values < 1."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
+    if value < 1:
+        raise ParameterError(f"{name} must be a whole number >= 1, got {value!r}")
+    return int(value)
+
+
+def interval(name: str, value: Any) -> tuple[float, float]:
+    """Return a closed interval ``(low, high)`` of finite floats with ``low <= high``."""
+    try:
+        low, high = value
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a pair (low, high), got {value!r}") from None
+    low_f, high_f = finite(f"{name}[0]", low), finite(f"{name}[1]", high)
+    if low_f > high_f:
+        raise ParameterError(f"{name} must have low <= high, got ({low_f!r}, {high_f!r})")
+    return low_f, high_f
+
+
+def finite_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.ndarray:
+    """Return ``value`` as a float64 array of the given shape (``None`` matches any length)."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a numeric array, got {value!r}") from None
+    if array.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(array.shape, shape, strict=True)
+    ):
+        expected = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
+        raise ParameterError(f"{name} must have shape {expected}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{name} must be finite everywhere, got non-finite entries")
+    return array

@@ -1,0 +1,21 @@
+"""The ``kutta`` command line.
+
+Each subcommand lives in its own module and registers itself on :data:`app`; this
+package imports them in the order they appear in ``kutta --help``.
+"""
+
+from __future__ import annotations
+
+from kutta.cli import (
+    identify_cmds,  # noqa: F401
+    sleigh_cmd,  # noqa: F401  (registers `kutta sleigh`)
+)
+from kutta.cli.app import app
+
+
+def main() -> None:
+    """Entry point of the ``kutta`` console script."""
+    app()
+
+
+__all__ = ["app", "main"]

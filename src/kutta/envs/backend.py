@@ -1,0 +1,94 @@
+"""The interface between the task and a dynamics backend, and the sleigh backend.
+
+A backend advances a batch of B bodies by one control interval with the torque held, and
+reports their kinematics. The task (:mod:`kutta.envs.task`) does everything else.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from kutta import checks
+from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, advance
+from kutta.sleigh.dynamics import STATE_SIZE
+
+
+class Backend(Protocol):
+    """Dynamics of a batch of B swimming bodies."""
+
+    #: B, the number of bodies advanced together.
+    batch_size: int
+    #: Control interval [s].
+    dt: float
+
+    def reset(self, initial_states: np.ndarray) -> None:
+        """Start every body from (B, 5) states (u, omega, x, y, theta); clear any history."""
+
+    def step(self, torque: np.ndarray) -> None:
+        """Advance every body by one control interval under (B,) torques held constant."""
+
+    def kinematics(self) -> np.ndarray:
+        """(B, 5) float64 current (u, omega, x, y, theta): body-frame speed and yaw rate,
+        world-frame position [BL] and heading [rad]."""
+
+    def extras(self) -> dict[str, np.ndarray]:
+        """Backend-specific info entries, each a (B,) or (B, k) array (forces, wake size)."""
+
+    def outline(self, index: int) -> np.ndarray:
+        """(K, 2) float64 outline of body ``index`` in the world frame [BL], for rendering."""
+
+    def wake(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """World positions (M, 2) and circulations (M,) of body ``index``'s wake, if any."""
+
+
+def foil_outline(points: int = 40, thickness: float = 0.18) -> np.ndarray:
+    """(2 points - 2, 2) outline of a symmetric NACA-like foil of chord 1, nose at x = 0.5.
+
+    Used to draw bodies that have no geometry of their own (the sleigh).
+    """
+    beta = np.linspace(0.0, np.pi, points)
+    xc = 0.5 * (1.0 - np.cos(beta))
+    half = 5.0 * thickness * (0.2969 * np.sqrt(xc) - 0.1260 * xc - 0.3516 * xc**2
+                              + 0.2843 * xc**3 - 0.1036 * xc**4)  # fmt: skip
+    upper = np.stack([0.5 - xc, half], axis=1)
+    lower = np.stack([0.5 - xc[::-1], -half[::-1]], axis=1)
+    return np.concatenate([upper, lower[1:-1]])
+
+
+class SleighBackend:
+    """B Chaplygin sleighs advanced together by the batched RK4 of :mod:`kutta.sleigh`."""
+
+    def __init__(
+        self, params: SleighParams, batch_size: int, dt: float, substeps: int = DEFAULT_SUBSTEPS
+    ) -> None:
+        self.params = params
+        self.batch_size = checks.positive_int("batch_size", batch_size)
+        self.dt = checks.positive("dt", dt)
+        self.substeps = checks.positive_int("substeps", substeps)
+        self._state = np.zeros((self.batch_size, STATE_SIZE))
+        self._outline = foil_outline()
+
+    def reset(self, initial_states: np.ndarray) -> None:
+        self._state = np.array(initial_states, dtype=np.float64).reshape(
+            self.batch_size, STATE_SIZE
+        )
+
+    def step(self, torque: np.ndarray) -> None:
+        self._state = advance(self.params, self._state, torque, self.dt, self.substeps)
+
+    def kinematics(self) -> np.ndarray:
+        return self._state
+
+    def extras(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def outline(self, index: int) -> np.ndarray:
+        _, _, x, y, theta = self._state[index]
+        c, s = np.cos(theta), np.sin(theta)
+        rotation = np.array([[c, -s], [s, c]])
+        return np.asarray(self._outline @ rotation.T + np.array([x, y]))
+
+    def wake(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
+        return None

@@ -1,0 +1,20 @@
+"""Registration of kutta's Gymnasium environments (called on ``import kutta``)."""
+
+from __future__ import annotations
+
+import gymnasium
+
+#: Control steps per episode: 100 s at the paper's 0.1 s control interval.
+DEFAULT_EPISODE_STEPS = 1000
+
+
+def register_envs() -> None:
+    """Register ``kutta/Sleigh-v0`` (idempotent)."""
+    if "kutta/Sleigh-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="kutta/Sleigh-v0",
+            entry_point="kutta.envs.sleigh_env:SleighEnv",
+            vector_entry_point="kutta.envs.vector:SleighVectorEnv",
+            # The episode length is the environment's own (episode_seconds / dt), so
+            # that changing dt or episode_seconds keeps the time-limit consistent.
+        )

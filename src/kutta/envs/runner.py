@@ -1,0 +1,141 @@
+"""The task's episode logic over a batch backend, shared by the single and vector envs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kutta import checks
+from kutta.envs.backend import Backend
+from kutta.envs.task import (
+    TaskConfig,
+    action_to_torque,
+    observe,
+    tracking_reward,
+    validate_target_range,
+    validate_target_speed,
+)
+from kutta.errors import ParameterError
+from kutta.sleigh.dynamics import STATE_SIZE
+
+#: Keys accepted in ``reset(options=...)``.
+RESET_OPTIONS = ("u_target", "theta_target", "initial_state")
+
+
+class TaskRunner:
+    """Targets, step count, observation and reward of B bodies stepping together."""
+
+    def __init__(self, backend: Backend, config: TaskConfig) -> None:
+        self.backend = backend
+        self.config = config
+        self._range = config.u_target_range
+        size = backend.batch_size
+        self.u_target = np.full(size, self._range[0])
+        self.theta_target = np.zeros(size)
+        self.torque = np.zeros(size)
+        self.steps = 0
+        self._observation = np.zeros((size, 4), dtype=np.float32)
+        self._theta_error = np.zeros(size)
+
+    @property
+    def u_target_range(self) -> tuple[float, float]:
+        """(low, high) of the uniform draw of u_t at reset; settable (the curriculum)."""
+        return self._range
+
+    @u_target_range.setter
+    def u_target_range(self, value: tuple[float, float]) -> None:
+        self._range = validate_target_range(value)
+
+    @property
+    def time(self) -> float:
+        """Time since reset [s]."""
+        return self.steps * self.config.dt
+
+    def reset(
+        self, rng: np.random.Generator, options: dict[str, Any] | None
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Start an episode; return (B, 4) observations and the info arrays."""
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ParameterError(
+                f"unknown reset option(s) {unknown}; allowed: {', '.join(RESET_OPTIONS)}"
+            )
+        size = self.backend.batch_size
+        low, high = self._range
+        drawn = rng.uniform(low, high, size=size)
+        if options.get("u_target") is None:
+            u_target = drawn
+        else:
+            u_target = self._per_body("u_target", options["u_target"])
+        self.u_target = np.array([validate_target_speed(v) for v in u_target])
+        theta = options.get("theta_target")
+        self.theta_target = (
+            np.zeros(size) if theta is None else self._per_body("theta_target", theta)
+        )
+        self.backend.reset(self._initial_states(options.get("initial_state")))
+        self.steps = 0
+        self.torque = np.zeros(size)
+        self._update_observation()
+        return self._observation.copy(), self.infos()
+
+    def step(self, action: object) -> tuple[np.ndarray, np.ndarray, bool, dict[str, np.ndarray]]:
+        """Apply B actions; return observations, rewards (eq. 13), truncation and infos."""
+        self.torque = action_to_torque(action, self.config.torque_limit, self.backend.batch_size)
+        self.backend.step(self.torque)
+        self.steps += 1
+        self._update_observation()
+        u = self.backend.kinematics()[:, 0]
+        reward = tracking_reward(u, self.u_target, self._theta_error, self.config.reward)
+        truncated = self.steps >= self.config.episode_steps
+        return self._observation.copy(), reward, truncated, self.infos()
+
+    def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
+        """Change the targets mid-episode (path tracking); return the new observations."""
+        if u_target is not None:
+            values = self._per_body("u_target", u_target)
+            self.u_target = np.array([validate_target_speed(v) for v in values])
+        if theta_target is not None:
+            self.theta_target = self._per_body("theta_target", theta_target)
+        self._update_observation()
+        return self._observation.copy()
+
+    def infos(self) -> dict[str, np.ndarray]:
+        """Info arrays over the batch: pose, torque, time, targets and backend extras."""
+        kinematics = self.backend.kinematics()
+        size = self.backend.batch_size
+        info: dict[str, np.ndarray] = {
+            "x": kinematics[:, 2].copy(), "y": kinematics[:, 3].copy(),
+            "theta": kinematics[:, 4].copy(), "u": kinematics[:, 0].copy(),
+            "omega": kinematics[:, 1].copy(), "torque": self.torque.copy(),
+            "time": np.full(size, self.time), "u_target": self.u_target.copy(),
+            "theta_target": self.theta_target.copy(), "theta_error": self._theta_error.copy(),
+        }  # fmt: skip
+        info.update(self.backend.extras())
+        return info
+
+    def _update_observation(self) -> None:
+        self._observation, self._theta_error = observe(
+            self.backend.kinematics(), self.theta_target, self.u_target
+        )
+
+    def _per_body(self, name: str, value: object) -> np.ndarray:
+        size = self.backend.batch_size
+        array = np.asarray(value, dtype=np.float64)
+        if array.ndim == 0:
+            array = np.full(size, float(array))
+        if array.shape != (size,):
+            raise ParameterError(f"{name} must be a number or {size} numbers, got {value!r}")
+        return checks.finite_array(name, array, (size,))
+
+    def _initial_states(self, value: object) -> np.ndarray:
+        size = self.backend.batch_size
+        if value is None:
+            return np.zeros((size, STATE_SIZE))
+        array = np.asarray(value, dtype=np.float64)
+        if array.shape == (STATE_SIZE,):
+            array = np.tile(array, (size, 1))
+        return checks.finite_array(
+            "initial_state (u, omega, x, y, theta)", array, (size, STATE_SIZE)
+        )

@@ -1,0 +1,67 @@
+"""``kutta/Sleigh-v0``: the swimming task on the Chaplygin sleigh surrogate."""
+
+from __future__ import annotations
+
+import os
+
+from kutta.envs.backend import SleighBackend
+from kutta.envs.swimming_env import SwimmingEnv
+from kutta.envs.task import TaskConfig
+from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
+
+
+class SleighEnv(SwimmingEnv):
+    """Swim the Chaplygin sleigh at a target speed and heading (paper eqs. 6-10, 13).
+
+    ## Description
+    A dissipative Chaplygin sleigh driven by an internal reaction wheel (paper eqs. 6-10),
+    the surrogate of the fish-like swimmer. The agent sets the wheel's torque every
+    control step to swim at the target speed ``u_t`` along the heading ``theta_target``.
+
+    ## Action Space
+    ``Box(-1, 1, (1,), float32)``: the torque on the body is ``torque_limit * action``
+    (``tau_m = 4`` by default; PAPER-NOTES item 10), held over the control step.
+
+    ## Observation Space
+    ``Box((4,), float32)``: ``(u, omega, theta_e, u_t)`` with
+    ``theta_e = wrap(theta_target - theta)`` in (-pi, pi]; bounds in
+    :mod:`kutta.envs.task`.
+
+    ## Rewards
+    Eq. (13) on the state after the step:
+    ``-(u - u_t)^2 - 0.2 |u - u_t| - 0.5 theta_e^2 - 0.1 |theta_e|``.
+
+    ## Starting State
+    Rest at the origin, heading 0, unless ``options["initial_state"]`` gives
+    ``(u, omega, x, y, theta)``. ``u_t`` comes from ``options["u_target"]`` or is drawn
+    uniformly from ``u_target_range``; ``theta_target`` from ``options["theta_target"]``
+    or 0.
+
+    ## Episode End
+    Never terminated; truncated after ``episode_seconds / dt`` steps (100 s, 1000 steps).
+
+    ## Arguments
+    ``params`` (a :class:`~kutta.sleigh.SleighParams`, a preset name ``"low-speed"`` /
+    ``"high-speed"``, or a ``.toml`` file), ``u_target_range``, ``dt``,
+    ``episode_seconds``, ``torque_limit``, ``substeps`` (RK4 steps per control step),
+    ``render_mode`` (``None`` or ``"rgb_array"``).
+    """
+
+    def __init__(
+        self,
+        params: SleighParams | str | os.PathLike[str] = "low-speed",
+        u_target_range: tuple[float, float] = (1.0, 1.0),
+        dt: float = 0.1,
+        episode_seconds: float = 100.0,
+        torque_limit: float = 4.0,
+        substeps: int = DEFAULT_SUBSTEPS,
+        render_mode: str | None = None,
+    ) -> None:
+        config = TaskConfig(
+            dt=dt,
+            episode_seconds=episode_seconds,
+            torque_limit=torque_limit,
+            u_target_range=u_target_range,
+        )
+        backend = SleighBackend(resolve_params(params), 1, config.dt, substeps)
+        super().__init__(backend, config, render_mode)

@@ -1,0 +1,188 @@
+"""The swimming task, written once for every backend: observation, reward, targets.
+
+The task is the paper's regulation problem (eqs. 13-14): swim at the target speed ``u_t``
+while holding the heading ``theta_target``. It knows nothing of the dynamics; a backend
+(the Chaplygin sleigh, the panel-method swimmer) supplies ``(u, omega, x, y, theta)``.
+
+Observation, float32, shape (4,) (or (B, 4) for a batch), in this order:
+
+=====  ============  =========================================  ======================
+index  name          meaning                                    bounds
+=====  ============  =========================================  ======================
+0      ``u``         longitudinal speed [BL/s]                  :data:`SPEED_BOUND`
+1      ``omega``     yaw rate [rad/s]                           :data:`YAW_RATE_BOUND`
+2      ``theta_e``   ``wrap(theta_target - theta)`` [rad]       [-pi, pi]
+3      ``u_t``       target speed [BL/s]                        [0, :data:`TARGET_SPEED_MAX`]
+=====  ============  =========================================  ======================
+
+The speed and yaw-rate bounds are a physical envelope far beyond what a torque of at most
+``tau_m = 4`` reaches on either backend; a state outside them means the simulation has
+gone wrong, and the environment raises :class:`~kutta.errors.SimulationError` rather than
+hand a learner a clipped or non-finite observation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kutta import checks
+from kutta.angles import wrap_angle
+from kutta.errors import ParameterError, SimulationError
+
+#: Bound on |u| in the observation space [BL/s].
+SPEED_BOUND = 100.0
+#: Bound on |omega| in the observation space [rad/s].
+YAW_RATE_BOUND = 100.0
+#: Largest target speed the task accepts [BL/s].
+TARGET_SPEED_MAX = 10.0
+#: Observation names, in order.
+OBSERVATION_FIELDS = ("u", "omega", "theta_e", "u_t")
+
+OBSERVATION_LOW = np.array([-SPEED_BOUND, -YAW_RATE_BOUND, -math.pi, 0.0], dtype=np.float32)
+OBSERVATION_HIGH = np.array(
+    [SPEED_BOUND, YAW_RATE_BOUND, math.pi, TARGET_SPEED_MAX], dtype=np.float32
+)
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the reward, paper eq. (13).
+
+    r = -w_us (u - u_t)^2 - w_ua |u - u_t| - w_hs theta_e^2 - w_ha |theta_e|.
+    """
+
+    speed_squared: float = 1.0
+    speed_absolute: float = 0.2
+    heading_squared: float = 0.5
+    heading_absolute: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute"):
+            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Settings of the task shared by every backend.
+
+    Attributes:
+        dt: control interval [s]; the paper's 0.1.
+        episode_seconds: episode length [s]; the episode is truncated after
+            ``round(episode_seconds / dt)`` steps (the paper's 100 s, 1000 steps).
+        torque_limit: ``tau_m`` [-]; torque = ``torque_limit * action`` (PAPER-NOTES 10).
+        u_target_range: (low, high) target speeds drawn uniformly at reset when the reset
+            options give none; the curriculum widens it (a point (1, 1) at first).
+        reward: weights of eq. (13).
+    """
+
+    dt: float = 0.1
+    episode_seconds: float = 100.0
+    torque_limit: float = 4.0
+    u_target_range: tuple[float, float] = (1.0, 1.0)
+    reward: RewardWeights = field(default_factory=RewardWeights)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", checks.positive("dt", self.dt))
+        seconds = checks.positive("episode_seconds", self.episode_seconds)
+        object.__setattr__(self, "episode_seconds", seconds)
+        if round(seconds / self.dt) < 1:
+            raise ParameterError(
+                f"episode_seconds must be at least one dt ({self.dt}), got {seconds!r}"
+            )
+        object.__setattr__(self, "torque_limit", checks.positive("torque_limit", self.torque_limit))
+        object.__setattr__(self, "u_target_range", validate_target_range(self.u_target_range))
+
+    @property
+    def episode_steps(self) -> int:
+        """Control steps per episode."""
+        return round(self.episode_seconds / self.dt)
+
+
+def validate_target_range(value: object) -> tuple[float, float]:
+    """Check a ``(low, high)`` target-speed range against [0, :data:`TARGET_SPEED_MAX`]."""
+    low, high = checks.interval("u_target_range", value)
+    if low < 0.0 or high > TARGET_SPEED_MAX:
+        raise ParameterError(
+            f"u_target_range must lie within [0, {TARGET_SPEED_MAX}], got ({low}, {high})"
+        )
+    return low, high
+
+
+def validate_target_speed(value: object) -> float:
+    """Check one target speed ``u_t`` [BL/s] against [0, :data:`TARGET_SPEED_MAX`]."""
+    speed = checks.finite("u_target", value)
+    if not 0.0 <= speed <= TARGET_SPEED_MAX:
+        raise ParameterError(f"u_target must lie within [0, {TARGET_SPEED_MAX}], got {speed!r}")
+    return speed
+
+
+def tracking_reward(
+    u: np.ndarray | float,
+    u_target: np.ndarray | float,
+    theta_error: np.ndarray | float,
+    weights: RewardWeights,
+) -> np.ndarray:
+    """Reward of paper eq. (13), elementwise over arrays of any common shape."""
+    speed_error = np.asarray(u, dtype=np.float64) - u_target
+    heading = np.asarray(theta_error, dtype=np.float64)
+    return -(
+        weights.speed_squared * speed_error**2
+        + weights.speed_absolute * np.abs(speed_error)
+        + weights.heading_squared * heading**2
+        + weights.heading_absolute * np.abs(heading)
+    )
+
+
+def observe(
+    kinematics: np.ndarray, theta_target: np.ndarray, u_target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Observation of a batch from its kinematics.
+
+    Args:
+        kinematics: (B, 5) float64, columns (u, omega, x, y, theta).
+        theta_target: (B,) float64 target heading [rad].
+        u_target: (B,) float64 target speed [BL/s].
+
+    Returns:
+        ``(observation, theta_error)``: (B, 4) float32 and (B,) float64.
+
+    Raises:
+        SimulationError: if a state is non-finite or outside the observation bounds.
+    """
+    u, omega = kinematics[:, 0], kinematics[:, 1]
+    if not (np.all(np.isfinite(kinematics)) and np.all(np.abs(u) <= SPEED_BOUND)
+            and np.all(np.abs(omega) <= YAW_RATE_BOUND)):  # fmt: skip
+        bad = int(np.argmax(~np.isfinite(u) | (np.abs(u) > SPEED_BOUND)
+                            | ~np.isfinite(omega) | (np.abs(omega) > YAW_RATE_BOUND)))  # fmt: skip
+        raise SimulationError(
+            f"state left the physical envelope (|u| <= {SPEED_BOUND}, |omega| <= "
+            f"{YAW_RATE_BOUND}, finite): u = {float(u[bad])!r}, omega = {float(omega[bad])!r}"
+        )
+    theta_error = wrap_angle(theta_target - kinematics[:, 4])
+    observation = np.stack([u, omega, theta_error, u_target], axis=1).astype(np.float32)
+    return observation, theta_error
+
+
+def action_to_torque(action: object, torque_limit: float, batch: int) -> np.ndarray:
+    """Validate a batch of actions in [-1, 1] and scale them to torques.
+
+    Args:
+        action: array-like of B actions (shape (B,), (B, 1) or, for B = 1, (1,) or scalar).
+        torque_limit: ``tau_m``.
+        batch: expected B.
+
+    Returns:
+        (B,) float64 torques ``tau_m * action``.
+    """
+    values = np.asarray(action, dtype=np.float64).reshape(-1)
+    if values.size != batch:
+        raise ParameterError(f"action must hold {batch} value(s) in [-1, 1], got {values.size}")
+    if not np.all(np.isfinite(values)):
+        raise ParameterError(f"action must be finite, got {values.tolist()}")
+    # Tolerate float32 round-off at the box edges (|a| <= 1 + 1e-6).
+    if np.any(np.abs(values) > 1.0 + 1e-6):
+        raise ParameterError(f"action must lie in [-1, 1], got {values.tolist()}")
+    return torque_limit * np.clip(values, -1.0, 1.0)

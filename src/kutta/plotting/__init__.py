@@ -1,0 +1,1 @@
+"""Figures from arrays: each function takes numbers and returns a matplotlib Figure."""

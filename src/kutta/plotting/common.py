@@ -1,0 +1,37 @@
+"""Shared figure helpers: atomic PNG saving and period averaging."""
+
+from __future__ import annotations
+
+import io
+import os
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from kutta.fileio import write_bytes
+
+#: Resolution of saved figures [dots per inch].
+FIGURE_DPI = 150
+
+
+def save_png(figure: Figure, path: str | os.PathLike[str]) -> None:
+    """Render ``figure`` to PNG and write it to ``path`` atomically."""
+    FigureCanvasAgg(figure)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=FIGURE_DPI, bbox_inches="tight")
+    write_bytes(path, buffer.getvalue())
+
+
+def moving_average(values: np.ndarray, samples: int) -> np.ndarray:
+    """Centred moving average over ``samples`` samples along axis 0 (valid part only).
+
+    Args:
+        values: (T, ...) float64 samples.
+        samples: window length, 1 <= samples <= T.
+
+    Returns:
+        (T - samples + 1, ...) float64 averages.
+    """
+    cumulative = np.cumsum(np.concatenate([np.zeros_like(values[:1]), values]), axis=0)
+    return np.asarray((cumulative[samples:] - cumulative[:-samples]) / samples)

@@ -1,0 +1,162 @@
+"""Fixed-step RK4 integration of a batch of Chaplygin sleighs.
+
+The controller acts every control interval ``dt``; inside it the state is advanced by
+``substeps`` classical Runge-Kutta steps of ``h = dt / substeps``. The torque is either held
+constant over the interval (a zero-order hold, as a controller applies it) or sampled at
+the RK4 stage times (to follow a torque given as a function of time).
+
+The kernel is compiled with numba: one call advances all B sleighs through all substeps,
+so a batched control step costs about a microsecond.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numba
+import numpy as np
+
+from kutta.errors import ParameterError
+from kutta.sleigh.dynamics import STATE_SIZE
+from kutta.sleigh.params import SleighParams
+
+#: RK4 substeps per 0.1 s control interval by default: h = 0.01, global error ~1e-9.
+DEFAULT_SUBSTEPS = 10
+
+
+@numba.njit(cache=True, inline="always")
+def _derivative(
+    u: float, w: float, th: float, tau: float, b: float, cu_m: float, mb: float, cw: float,
+    inv_j: float,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Eqs. (6)-(10) for one sleigh; symbols as in the paper (w = omega, j = I + m b^2)."""
+    c = math.cos(th)
+    s = math.sin(th)
+    return (
+        b * w * w - cu_m * u,
+        (tau - mb * w * u - cw * w) * inv_j,
+        u * c - w * b * s,
+        u * s + w * b * c,
+        w,
+    )
+
+
+@numba.njit(cache=True)
+def _advance_kernel(
+    state: np.ndarray, torque_nodes: np.ndarray, h: float, substeps: int, b: float,
+    cu_m: float, mb: float, cw: float, inv_j: float,
+) -> np.ndarray:  # fmt: skip
+    """RK4 over ``substeps`` steps of ``h``; torque_nodes is (B, 1) held or (B, 2 n + 1)."""
+    out = state.copy()
+    batch = state.shape[0]
+    held = torque_nodes.shape[1] == 1
+    for i in range(batch):
+        u, w, x, y, th = out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4]
+        for k in range(substeps):
+            if held:
+                t0 = t1 = t2 = torque_nodes[i, 0]
+            else:
+                t0 = torque_nodes[i, 2 * k]
+                t1 = torque_nodes[i, 2 * k + 1]
+                t2 = torque_nodes[i, 2 * k + 2]
+            a = _derivative(u, w, th, t0, b, cu_m, mb, cw, inv_j)
+            q = _derivative(u + 0.5 * h * a[0], w + 0.5 * h * a[1], th + 0.5 * h * a[4], t1,
+                            b, cu_m, mb, cw, inv_j)  # fmt: skip
+            r = _derivative(u + 0.5 * h * q[0], w + 0.5 * h * q[1], th + 0.5 * h * q[4], t1,
+                            b, cu_m, mb, cw, inv_j)  # fmt: skip
+            e = _derivative(u + h * r[0], w + h * r[1], th + h * r[4], t2,
+                            b, cu_m, mb, cw, inv_j)  # fmt: skip
+            g = h / 6.0
+            u += g * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0])
+            w += g * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1])
+            x += g * (a[2] + 2.0 * q[2] + 2.0 * r[2] + e[2])
+            y += g * (a[3] + 2.0 * q[3] + 2.0 * r[3] + e[3])
+            th += g * (a[4] + 2.0 * q[4] + 2.0 * r[4] + e[4])
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = u, w, x, y, th
+    return out
+
+
+def advance(
+    params: SleighParams,
+    state: np.ndarray,
+    torque: np.ndarray,
+    dt: float,
+    substeps: int = DEFAULT_SUBSTEPS,
+) -> np.ndarray:
+    """Advance a batch of sleighs over one control interval.
+
+    Args:
+        params: sleigh parameters.
+        state: (B, 5) float64, columns ``(u, omega, x, y, theta)``.
+        torque: (B,) float64 torque held over the interval, or (B, 2 substeps + 1) float64
+            torque sampled at ``t0 + k dt / (2 substeps)``, k = 0 .. 2 substeps.
+        dt: control interval [-], > 0.
+        substeps: RK4 steps inside the interval, >= 1.
+
+    Returns:
+        (B, 5) float64 state at the end of the interval (a new array).
+    """
+    if not dt > 0.0 or not math.isfinite(dt):
+        raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
+    if substeps < 1:
+        raise ParameterError(f"substeps must be >= 1, got {substeps!r}")
+    state = np.ascontiguousarray(state, dtype=np.float64)
+    if state.ndim != 2 or state.shape[1] != STATE_SIZE:
+        raise ParameterError(f"state must have shape (B, {STATE_SIZE}), got {state.shape}")
+    nodes = np.asarray(torque, dtype=np.float64)
+    if nodes.ndim == 1:
+        nodes = nodes.reshape(-1, 1)
+    if nodes.shape[0] != state.shape[0] or nodes.shape[1] not in (1, 2 * substeps + 1):
+        raise ParameterError(
+            f"torque must have shape ({state.shape[0]},) or ({state.shape[0]}, "
+            f"{2 * substeps + 1}), got {np.shape(torque)}"
+        )
+    b = params.constraint_distance
+    result: np.ndarray = _advance_kernel(
+        state, np.ascontiguousarray(nodes), dt / substeps, substeps, b,
+        params.damping_u / params.mass, params.mass * b, params.damping_omega,
+        1.0 / params.effective_inertia,
+    )  # fmt: skip
+    return result
+
+
+def simulate(
+    params: SleighParams,
+    torque: Callable[[np.ndarray], np.ndarray],
+    duration: float,
+    dt: float = 0.1,
+    substeps: int = DEFAULT_SUBSTEPS,
+    initial_state: np.ndarray | None = None,
+    hold: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integrate one sleigh under a torque given as a function of time.
+
+    Args:
+        params: sleigh parameters.
+        torque: maps an array of times [-] to the torque at those times.
+        duration: simulated time [-]; a whole number of ``dt`` steps is taken.
+        dt: output (and control) interval [-].
+        substeps: RK4 steps per interval.
+        initial_state: (5,) float64; rest at the origin, heading 0, if omitted.
+        hold: hold ``torque(t_k)`` over each interval (as a controller would) instead of
+            following ``torque(t)`` continuously.
+
+    Returns:
+        ``(t, states, torques)``: (T + 1,) times, (T + 1, 5) states, (T,) torque at the
+        start of each interval, with ``T = round(duration / dt)``.
+    """
+    steps = round(duration / dt)
+    if steps < 1:
+        raise ParameterError(f"duration must be at least one dt, got {duration!r} (dt={dt!r})")
+    state = np.zeros((1, STATE_SIZE)) if initial_state is None else np.array([initial_state])
+    times = np.arange(steps + 1) * dt
+    states = np.empty((steps + 1, STATE_SIZE))
+    states[0] = state[0]
+    offsets = np.arange(2 * substeps + 1) * (dt / (2 * substeps))
+    torques = np.asarray(torque(times[:-1]), dtype=np.float64)
+    for k in range(steps):
+        nodes = torques[k : k + 1] if hold else np.asarray(torque(times[k] + offsets))[None, :]
+        state = advance(params, state, nodes, dt, substeps)
+        states[k + 1] = state[0]
+    return times, states, torques

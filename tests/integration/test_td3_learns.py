@@ -1,0 +1,42 @@
+"""stable-baselines3's TD3 learns on kutta/Sleigh-v0: its return beats the untrained policy's."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from stable_baselines3 import TD3
+
+from kutta.envs import SleighEnv
+
+#: Short episodes (20 s) keep the test under a minute on two cores.
+EPISODE_SECONDS = 20.0
+TRAINING_STEPS = 6000
+#: Improvement of the mean episode return that counts as learning (the untrained policy's
+#: return is about -500 here; a policy that swims near u_t improves it by far more).
+REQUIRED_IMPROVEMENT = 50.0
+
+
+def _mean_return(model: TD3, seeds: list[int]) -> float:
+    env = SleighEnv(params="high-speed", episode_seconds=EPISODE_SECONDS)
+    returns = []
+    for seed in seeds:
+        observation, _ = env.reset(seed=seed)
+        total, done = 0.0, False
+        while not done:
+            action, _ = model.predict(observation, deterministic=True)
+            observation, reward, terminated, truncated, _ = env.step(action)
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+def test_td3_improves_the_return() -> None:
+    torch.manual_seed(0)
+    env = SleighEnv(params="high-speed", episode_seconds=EPISODE_SECONDS)
+    model = TD3("MlpPolicy", env, seed=0, learning_starts=1000, verbose=0,
+                policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
+    before = _mean_return(model, [100, 101])
+    model.learn(total_timesteps=TRAINING_STEPS)
+    after = _mean_return(model, [100, 101])
+    assert after > before + REQUIRED_IMPROVEMENT, (before, after)
