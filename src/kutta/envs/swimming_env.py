@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, SupportsFloat
+from typing import Any, SupportsFloat
 
 import gymnasium
 import numpy as np
@@ -24,7 +24,7 @@ class SwimmingEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     environments with ``envs.call("set_u_target_range", 0.8, 1.2)``.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 10}
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 10}  # noqa: RUF012
 
     def __init__(
         self, backend: Backend, config: TaskConfig, render_mode: str | None = None

@@ -9,7 +9,7 @@ resets it and returns its first observation with reward 0.
 from __future__ import annotations
 
 import os
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -26,7 +26,7 @@ from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 class SwimmingVectorEnv(gymnasium.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
     """The swimming task for a batch backend of B bodies (all episodes in lock step)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
 
     def __init__(self, backend: Backend, config: TaskConfig) -> None:
         self.config = config
