@@ -11,9 +11,9 @@ from kutta.envs import SleighEnv
 #: Short episodes (20 s) keep the test under a minute on two cores.
 EPISODE_SECONDS = 20.0
 TRAINING_STEPS = 6000
-#: Improvement of the mean episode return that counts as learning (the untrained policy's
-#: return is about -500 here; a policy that swims near u_t improves it by far more).
-REQUIRED_IMPROVEMENT = 50.0
+#: Improvement of the mean episode return that counts as learning. Measured with these
+#: seeds: about -2560 before training, -420 after; half the gain is required.
+REQUIRED_IMPROVEMENT = 1000.0
 
 
 def _mean_return(model: TD3, seeds: list[int]) -> float:
@@ -32,6 +32,7 @@ def _mean_return(model: TD3, seeds: list[int]) -> float:
 
 
 def test_td3_improves_the_return() -> None:
+    torch.set_num_threads(1)  # tiny networks: threads only add overhead
     torch.manual_seed(0)
     env = SleighEnv(params="high-speed", episode_seconds=EPISODE_SECONDS)
     model = TD3("MlpPolicy", env, seed=0, learning_starts=1000, verbose=0,
@@ -39,4 +40,5 @@ def test_td3_improves_the_return() -> None:
     before = _mean_return(model, [100, 101])
     model.learn(total_timesteps=TRAINING_STEPS)
     after = _mean_return(model, [100, 101])
+    print(f"TD3 mean return: before {before:.1f}, after {after:.1f}")
     assert after > before + REQUIRED_IMPROVEMENT, (before, after)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from kutta.cli import (
     identify_cmds,  # noqa: F401
+    rl_cmds,  # noqa: F401  (registers `kutta train`, `kutta evaluate`, `kutta plot-runs`)
     sleigh_cmd,  # noqa: F401  (registers `kutta sleigh`)
 )
 from kutta.cli.app import app
