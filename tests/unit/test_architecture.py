@@ -20,6 +20,7 @@ FORBIDDEN = {
     "envs": ("torch", "kutta.agents", "kutta.cli"),
     "plotting": ("torch", "gymnasium", "kutta.cli", "kutta.agents"),
     "agents": ("kutta.cli",),
+    "experiments": ("kutta.cli",),
 }  # fmt: skip
 
 

@@ -1,0 +1,1 @@
+"""Experiments built from the layers below: path tracking, the paper's reproduction."""

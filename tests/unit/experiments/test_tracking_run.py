@@ -1,0 +1,76 @@
+"""Closed-loop path tracking with a hand-made gait on the sleigh."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kutta.envs import SleighEnv
+from kutta.errors import ParameterError
+from kutta.experiments.tracking_run import SpeedSchedule, track
+from kutta.tracking import Path
+
+
+def _sinusoidal_gait(amplitude: float, gain: float, torque_limit: float = 4.0):  # type: ignore[no-untyped-def]
+    """tau = A sin t + K theta_e as an observation -> action policy with its own clock."""
+    clock = {"t": 0.0}
+
+    def policy(observation: np.ndarray) -> np.ndarray:
+        tau = amplitude * np.sin(clock["t"]) + gain * float(observation[2])
+        clock["t"] += 0.1
+        return np.array([np.clip(tau / torque_limit, -1.0, 1.0)])
+
+    return policy
+
+
+def test_schedule_parsing_and_lookup() -> None:
+    schedule = SpeedSchedule.parse("0:1.0,150:1.5")
+    assert [schedule.at(t) for t in (0.0, 149.9, 150.0, 400.0)] == [1.0, 1.0, 1.5, 1.5]
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("1.0", "must be TIME:SPEED"),
+        ("5:1.0", "must start at time 0"),
+        ("0:1,0:2", "must increase"),
+        ("0:fast", "speed in '0:fast' must be a real number"),
+        ("0:-1", "speed must be >= 0"),
+    ],
+)
+def test_bad_schedules_are_refused(spec: str, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        SpeedSchedule.parse(spec)
+
+
+def _track_line(heading: float):  # type: ignore[no-untyped-def]
+    env = SleighEnv(params="high-speed", episode_seconds=200.0)
+    path = Path.line(start=(0.0, 0.0), heading=heading, length=300.0)
+    return track(env, _sinusoidal_gait(1.2, 0.05), path, SpeedSchedule.parse("0:1.8"),
+                 sight_horizon=10.0, max_seconds=200.0)  # fmt: skip
+
+
+def test_sleigh_gait_tracks_a_line_and_reports_metrics() -> None:
+    result = _track_line(0.0)
+    late = result.t > 100.0
+    # The serpentine gait swings about the line once the start-up turn is over:
+    # measured mean 1.39 BL, max 2.79 BL over t = 100-200 s.
+    assert np.mean(result.cross_track[late]) < 2.0
+    assert np.max(result.cross_track[late]) < 4.0
+    metrics = result.metrics()
+    assert metrics["fraction_completed"] > 0.6  # measured 0.737 of 300 BL in 200 s
+    assert result.u_reference[0] == 1.8
+    assert metrics["mean_speed_error"] == pytest.approx(np.mean(np.abs(result.u - 1.8)))
+
+
+def test_tracking_metrics_do_not_depend_on_the_paths_orientation() -> None:
+    """Frame invariance: rotating path and start together changes no metric."""
+    straight, rotated = _track_line(0.0).metrics(), _track_line(0.3).metrics()
+    for key, value in straight.items():
+        assert rotated[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
+
+
+def test_episode_shorter_than_the_run_is_refused() -> None:
+    with pytest.raises(ParameterError, match="shorter than max_seconds"):
+        track(SleighEnv(episode_seconds=10.0), _sinusoidal_gait(1.0, 0.1), Path.line(),
+              SpeedSchedule.parse("0:1"), 10.0, max_seconds=20.0)  # fmt: skip
