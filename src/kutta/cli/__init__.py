@@ -7,8 +7,8 @@ package imports them in the order they appear in ``kutta --help``.
 from __future__ import annotations
 
 from kutta.cli import (
-    identify_cmds,  # noqa: F401
-    rl_cmds,  # noqa: F401  (registers `kutta train`, `kutta evaluate`, `kutta plot-runs`)
+    identify_cmds,  # noqa: F401  (registers `kutta dataset`, `kutta fit`)
+    panel_cmds,  # noqa: F401  (registers `kutta validate`, `kutta swim`)
     sleigh_cmd,  # noqa: F401  (registers `kutta sleigh`)
 )
 from kutta.cli.app import app

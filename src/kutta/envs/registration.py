@@ -9,7 +9,7 @@ DEFAULT_EPISODE_STEPS = 1000
 
 
 def register_envs() -> None:
-    """Register ``kutta/Sleigh-v0`` (idempotent)."""
+    """Register ``kutta/Sleigh-v0`` and ``kutta/Swimmer-v0`` (idempotent)."""
     if "kutta/Sleigh-v0" not in gymnasium.registry:
         gymnasium.register(
             id="kutta/Sleigh-v0",
@@ -17,4 +17,9 @@ def register_envs() -> None:
             vector_entry_point="kutta.envs.vector:SleighVectorEnv",
             # The episode length is the environment's own (episode_seconds / dt), so
             # that changing dt or episode_seconds keeps the time-limit consistent.
+        )
+    if "kutta/Swimmer-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="kutta/Swimmer-v0",
+            entry_point="kutta.envs.swimmer_env:SwimmerEnv",
         )

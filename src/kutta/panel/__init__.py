@@ -1,0 +1,1 @@
+"""Unsteady vortex panel method: geometry, kernels, wake, solver, loads, motions."""

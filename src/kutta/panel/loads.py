@@ -1,0 +1,102 @@
+"""Loads from the panel solution: steady flow, added mass, fluid impulse.
+
+Pressures come from the unsteady Bernoulli equation for a moving body (VALIDATION.md
+invariant 6), implemented in :mod:`kutta.panel.solver`; this module holds the quantities
+built on them that the validation and the free body need.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kutta import checks
+from kutta.panel.solver import BodySolver, surface_integral
+
+
+@dataclass(frozen=True)
+class SteadyFlow:
+    """Steady flow past a fixed body with the Kutta condition and no wake (chord frame).
+
+    Attributes:
+        angle_of_attack: alpha [rad]; the stream is U (cos alpha, sin alpha).
+        pressure_coefficient: (N,) Cp = 1 - (q/U)^2 at the control points.
+        lift_coefficient: from pressure integration, L / (rho U^2 c / 2), c = 1.
+        drag_coefficient: from pressure integration (tends to 0, d'Alembert).
+        circulation_lift_coefficient: Kutta-Joukowski, -2 Gamma / (U c) (CCW Gamma).
+        moment_coefficient: about the frame origin, CCW positive, / (rho U^2 c^2 / 2).
+        circulation: bound circulation Gamma = gamma L [BL^2/s].
+        tangential_velocity: (N,) q along the panel tangents [BL/s].
+    """
+
+    angle_of_attack: float
+    pressure_coefficient: np.ndarray
+    lift_coefficient: float
+    drag_coefficient: float
+    circulation_lift_coefficient: float
+    moment_coefficient: float
+    circulation: float
+    tangential_velocity: np.ndarray
+
+
+def steady_flow(body: BodySolver, angle_of_attack: float, speed: float = 1.0) -> SteadyFlow:
+    """Solve the steady Kutta flow past ``body`` (its frame with chord along +x, c = 1).
+
+    The Kutta condition is equal tangential speeds on the two TE panels, which in steady
+    flow is the paper's equal-pressure condition (its physical root).
+    """
+    alpha = checks.finite("angle_of_attack", angle_of_attack)
+    speed = checks.positive("speed", speed)
+    c = body.contour
+    stream = speed * np.array([math.cos(alpha), math.sin(alpha)])
+    sigma_stream = -body.solve(c.normals @ stream)
+    flow0 = body.source_tangent @ sigma_stream + c.tangents @ stream
+    flow1 = body.gamma_flow_tangent
+    gamma = -(flow0[0] + flow0[-1]) / (flow1[0] + flow1[-1]) if c.sharp_trailing_edge else 0.0
+    q = flow0 + gamma * flow1
+    cp = 1.0 - (q / speed) ** 2
+    dynamic = 0.5 * speed**2
+    force = -(cp * dynamic * c.lengths) @ c.normals / dynamic
+    moment = -float(np.sum(cp * c.lengths * body.cross_normal))
+    lift = float(force @ np.array([-math.sin(alpha), math.cos(alpha)]))
+    drag = float(force @ np.array([math.cos(alpha), math.sin(alpha)]))
+    circulation = gamma * c.perimeter
+    return SteadyFlow(alpha, cp, lift, drag, -2.0 * circulation / speed, moment,
+                      circulation, q)  # fmt: skip
+
+
+def added_mass(body: BodySolver) -> np.ndarray:
+    """(3, 3) added-mass tensor of the body in its frame, about its origin.
+
+    M_ij = -rho oint phi_i n_j ds for unit motions i, j in (u, v, omega), no circulation;
+    units [mass], [mass BL], [mass BL^2] by entry. phi_i is integrated along the surface
+    from the TE node (a uniform offset does not change M: oint n_j ds = 0).
+    """
+    c = body.contour
+    potentials = surface_integral(body.motion_flow_tangent, c.lengths)  # (3, N)
+    weights = body.motion_normal * c.lengths  # (3, N)
+    return np.asarray(-body.options.density * potentials @ weights.T)
+
+
+def surface_impulse(body: BodySolver, tangential_velocity: np.ndarray, velocity: np.ndarray,
+                    position: np.ndarray, heading: float) -> np.ndarray:  # fmt: skip
+    """(2,) rho oint u_t (y, -x) ds, world frame: the body-bound part of the fluid impulse.
+
+    Args:
+        tangential_velocity: (N,) fluid velocity relative to the body along the tangents.
+        velocity: (3,) body velocity (u, v, omega), body frame.
+        position: (2,) body origin, world [BL]; heading: [rad].
+
+    With the wake part rho sum Gamma_k (y_k, -x_k) (:meth:`Wake.impulse`) this is the
+    impulse of the fluid at rest at infinity (Saffman, Vortex Dynamics, sec. 3.2).
+    """
+    c = body.contour
+    absolute = tangential_velocity + np.asarray(velocity) @ body.motion_tangent
+    cos_h, sin_h = math.cos(heading), math.sin(heading)
+    mid = c.midpoints
+    x = position[0] + cos_h * mid[:, 0] - sin_h * mid[:, 1]
+    y = position[1] + sin_h * mid[:, 0] + cos_h * mid[:, 1]
+    weight = body.options.density * absolute * c.lengths
+    return np.array([float(weight @ y), -float(weight @ x)])

@@ -1,0 +1,398 @@
+"""The free-swimming hydrofoil: a rigid foil driven by an internal rotor's torque.
+
+Three degrees of freedom (x, y, theta) of the body's reference point C, the foil's area
+centroid (its centre of mass; docs/panel-method.md, "Swimmer"). Body frame: origin at C,
+X_b along the chord towards the leading edge, Y_b to its left. State and units:
+
+- u, v: velocity of C along X_b, Y_b [BL/s] (u is the paper's surge speed; for a rigid
+  body the velocity along X_b is the same at every point of the chord line);
+- omega: yaw rate [rad/s]; x, y: position of C, world [BL]; theta: heading [rad];
+- tau: the rotor's torque on the body, a pure moment, counter-clockwise positive.
+
+Equations (body frame, C the centre of mass), with the fluid force F and moment M from
+the pressure and linear dissipation on each degree of freedom (the paper's):
+
+    m (du/dt - omega v) = F_x - c_u u,   m (dv/dt + omega u) = F_y - c_v v,
+    I domega/dt = M + tau - c_omega omega.
+
+The body mass is well below its sway added mass, so the fluid force is coupled
+implicitly: each step solves the equations above (backward Euler in the velocities, the
+fluid force of the same step) by Newton iteration with a finite-difference Jacobian,
+reused while it converges; the pose is advanced by second-order Adams-Bashforth.
+"""
+
+from __future__ import annotations
+
+import math
+import time as clock
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kutta import checks
+from kutta.errors import ParameterError, SimulationError
+from kutta.panel import geometry
+from kutta.panel.flow import UnsteadyFlow
+from kutta.panel.geometry import Contour
+from kutta.panel.solver import BodySolver, SolverOptions, StepSolution, StepSystem
+from kutta.panel.wake import rotation, to_world
+
+#: Foil shapes selectable by name.
+FOILS = ("naca0018", "joukowski")
+#: Largest Newton iterations per step before the step is refused.
+_FD_STEP = 1e-7
+
+
+def default_geometry(foil: str = "naca0018", panels: int = 100) -> Contour:
+    """The swimmer's foil in its chord frame: NACA 0018, or a 12 %-thick Joukowski foil."""
+    if foil == "naca0018":
+        return geometry.naca_symmetric(0.18, panels)
+    if foil == "joukowski":
+        return geometry.joukowski(1.0, -0.1, panels).contour
+    raise ParameterError(f"foil must be one of {FOILS}, got {foil!r}")
+
+
+@dataclass(frozen=True)
+class SwimmerParams:
+    """Physical and numerical parameters of the free swimmer (lengths BL, times s).
+
+    Defaults (chosen in docs/panel-method.md, "Swimmer defaults") give, under
+    tau = sin t from rest, a figure-8 limit cycle with a mean speed near the paper's.
+
+    Attributes:
+        mass: m [mass]; inertia: I about C [mass BL^2] (body plus rotor housing).
+        damping_u, damping_v: linear surge / sway dissipation [mass/s].
+        damping_omega: linear yaw dissipation [mass BL^2/s].
+        density: fluid density rho [mass/BL^2].
+        core_radius: wake vortex core [BL].
+        tolerance: Newton stops when the velocity correction is below this [BL/s].
+        max_iterations: Newton iterations allowed per step.
+        kutta: ``"pressure"`` (paper) or ``"velocity"``.
+    """
+
+    mass: float = 0.5
+    inertia: float = 1.0
+    damping_u: float = 0.025
+    damping_v: float = 0.025
+    damping_omega: float = 0.05
+    density: float = 1.0
+    core_radius: float = 0.02
+    tolerance: float = 1e-9
+    max_iterations: int = 30
+    kutta: str = "pressure"
+    solver: SolverOptions = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "inertia", "density", "core_radius", "tolerance"):
+            object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
+        for name in ("damping_u", "damping_v", "damping_omega"):
+            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
+        object.__setattr__(self, "max_iterations",
+                           checks.positive_int("max_iterations", self.max_iterations))  # fmt: skip
+        options = SolverOptions(density=self.density, core_radius=self.core_radius,
+                                kutta=self.kutta)  # fmt: skip
+        object.__setattr__(self, "solver", options)
+
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        """(3, 3) diag(m, m, I)."""
+        return np.diag([self.mass, self.mass, self.inertia])
+
+    @property
+    def damping_matrix(self) -> np.ndarray:
+        """(3, 3) diag(c_u, c_v, c_omega)."""
+        return np.diag([self.damping_u, self.damping_v, self.damping_omega])
+
+
+def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """matrix^-1 rhs for a 3 x 3 system by its adjugate (no LAPACK call per iteration)."""
+    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
+    r0, r1, r2 = rhs.tolist()
+    det = a * (e * i - f * h) + b * (f * g - d * i) + c * (d * h - e * g)
+    if det == 0.0 or not math.isfinite(det):
+        return np.full(3, math.nan)
+    solution = np.array([
+        (e * i - f * h) * r0 + (c * h - b * i) * r1 + (b * f - c * e) * r2,
+        (f * g - d * i) * r0 + (a * i - c * g) * r1 + (c * d - a * f) * r2,
+        (d * h - e * g) * r0 + (b * g - a * h) * r1 + (a * e - b * d) * r2,
+    ])  # fmt: skip
+    return np.asarray(solution / det)
+
+
+class Swimmer:
+    """A free-swimming foil in still water, advanced one control interval at a time.
+
+    Args:
+        params: physical and numerical parameters.
+        geometry: the foil in its chord frame (LE at 0, TE at 1); NACA 0018 with 100
+            panels if omitted.
+        control_dt: control interval [s]; the torque is held over it.
+        substeps: solver steps per control interval (dt = control_dt / substeps).
+    """
+
+    def __init__(self, params: SwimmerParams | None = None, geometry: Contour | None = None,
+                 control_dt: float = 0.1, substeps: int = 1) -> None:  # fmt: skip
+        self.params = params or SwimmerParams()
+        chord = geometry if geometry is not None else default_geometry()
+        if not chord.sharp_trailing_edge:
+            raise ParameterError("the swimmer's geometry must have a sharp trailing edge")
+        self.chord_contour = chord
+        self.body = BodySolver(chord.moved(chord.centroid, math.pi), self.params.solver)
+        self.control_dt = checks.positive("control_dt", control_dt)
+        self.substeps = checks.positive_int("substeps", substeps)
+        self.flow = UnsteadyFlow(self.body)
+        p = self.params
+        self._mass_diagonal = np.array([p.mass, p.mass, p.inertia])
+        self._damping_diagonal = np.array([p.damping_u, p.damping_v, p.damping_omega])
+        self.iterations = 0
+        self.reset()
+
+    def reset(self, initial_state: np.ndarray | None = None) -> None:
+        """Start from ``initial_state`` (5,) = (u, omega, x, y, theta) with v = 0 and the
+        attached flow of that motion (no circulation); None is rest at the origin,
+        heading 0. Clears the wake."""
+        state = np.zeros(5) if initial_state is None else checks.finite_array(
+            "initial_state", initial_state, (5,))  # fmt: skip
+        self._velocity = np.array([state[0], 0.0, state[1]])
+        self._previous_velocity = self._velocity.copy()
+        self._position = np.array([state[2], state[3]])
+        self._heading = float(state[4])
+        self._last_rate: np.ndarray | None = None
+        self._jacobian: np.ndarray | None = None
+        self.flow.reset(self.body.attached_potential(self._velocity, np.zeros(2)))
+        self._force = np.zeros(2)
+        self._moment = 0.0
+
+    # --- state -------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time since reset [s]."""
+        return self.flow.time
+
+    @property
+    def u(self) -> float:
+        """Surge velocity of C along X_b [BL/s]."""
+        return float(self._velocity[0])
+
+    @property
+    def v(self) -> float:
+        """Sway velocity of C along Y_b [BL/s]."""
+        return float(self._velocity[1])
+
+    @property
+    def omega(self) -> float:
+        """Yaw rate [rad/s]."""
+        return float(self._velocity[2])
+
+    @property
+    def x(self) -> float:
+        """World x of C [BL]."""
+        return float(self._position[0])
+
+    @property
+    def y(self) -> float:
+        """World y of C [BL]."""
+        return float(self._position[1])
+
+    @property
+    def theta(self) -> float:
+        """Heading [rad] (not wrapped)."""
+        return self._heading
+
+    @property
+    def force_body(self) -> np.ndarray:
+        """(2,) fluid force on the body at the last step, body frame [mass BL/s^2]."""
+        return self._force.copy()
+
+    @property
+    def moment(self) -> float:
+        """Fluid moment about C at the last step, CCW positive [mass BL^2/s^2]."""
+        return self._moment
+
+    @property
+    def wake_positions(self) -> np.ndarray:
+        """(M, 2) wake vortex positions, world [BL] (a copy)."""
+        return self.flow.wake.positions.copy()
+
+    @property
+    def wake_circulations(self) -> np.ndarray:
+        """(M,) wake vortex circulations, CCW positive [BL^2/s] (a copy)."""
+        return self.flow.wake.circulations.copy()
+
+    @property
+    def bound_circulation(self) -> float:
+        """Bound circulation gamma L [BL^2/s]."""
+        return self.flow.bound_circulation
+
+    def outline_world(self) -> np.ndarray:
+        """(N + 1, 2) body outline in the world frame [BL] (closed)."""
+        return to_world(self.body.contour.nodes, self._position, self._heading)
+
+    def body_momentum(self) -> np.ndarray:
+        """(2,) m times the velocity of C, world frame."""
+        return np.asarray(self.params.mass * (rotation(self._heading) @ self._velocity[:2]))
+
+    # --- stepping ----------------------------------------------------------------------
+    def step(self, torque: float) -> None:
+        """Advance one control interval with ``torque`` held; SimulationError on failure."""
+        tau = checks.finite("torque", torque)
+        h = self.control_dt / self.substeps
+        for _ in range(self.substeps):
+            self._substep(tau, h)
+
+    def _predict_pose(self, h: float) -> tuple[np.ndarray, float]:
+        rate = np.append(rotation(self._heading) @ self._velocity[:2], self._velocity[2])
+        last = self._last_rate
+        self._last_rate = rate
+        increment = h * rate if last is None else h * (1.5 * rate - 0.5 * last)
+        return self._position + increment[:2], self._heading + float(increment[2])
+
+    def _residual(self, system: StepSystem, velocity: np.ndarray, tau: float,
+                  h: float) -> tuple[np.ndarray, StepSolution]:  # fmt: skip
+        solution = system.evaluate(velocity)
+        u, v, w = velocity
+        m = self.params.mass
+        residual = self._mass_diagonal * (velocity - self._velocity) / h
+        residual += self._damping_diagonal * velocity
+        residual[0] -= m * w * v + solution.force[0]
+        residual[1] += m * w * u - solution.force[1]
+        residual[2] -= solution.moment + tau
+        return residual, solution
+
+    def _fd_jacobian(self, system: StepSystem, velocity: np.ndarray, base: np.ndarray,
+                     tau: float, h: float) -> np.ndarray:  # fmt: skip
+        jac = np.empty((3, 3))
+        for k in range(3):
+            shifted = velocity.copy()
+            delta = _FD_STEP * max(1.0, abs(velocity[k]))
+            shifted[k] += delta
+            jac[:, k] = (self._residual(system, shifted, tau, h)[0] - base) / delta
+        return jac
+
+    def _substep(self, tau: float, h: float) -> None:
+        step = self.flow.steps + 1
+        position, heading = self._predict_pose(h)
+        system = self.flow.prepare(position, heading, self._velocity, np.zeros(2), h)
+        velocity = 2.0 * self._velocity - self._previous_velocity  # linear extrapolation
+        correction_size = math.inf
+        last: tuple[np.ndarray, np.ndarray] | None = None
+        for _ in range(self.params.max_iterations):
+            residual, solution = self._residual(system, velocity, tau, h)
+            self.iterations += 1
+            if self._jacobian is None:
+                self._jacobian = self._fd_jacobian(system, velocity, residual, tau, h)
+            elif last is not None:  # Broyden's update of the reused Jacobian
+                dv, dr = velocity - last[0], residual - last[1]
+                self._jacobian += np.outer(dr - self._jacobian @ dv, dv) / float(dv @ dv)
+            correction = -_solve3(self._jacobian, residual)
+            correction_size = float(np.max(np.abs(correction)))
+            if not math.isfinite(correction_size) or correction_size < self.params.tolerance:
+                break
+            last = (velocity, residual)
+            velocity = velocity + correction
+        else:
+            raise SimulationError(
+                f"step {step}: added-mass iteration did not converge in "
+                f"{self.params.max_iterations} iterations, velocity residual "
+                f"{correction_size:.3e} > tolerance {self.params.tolerance:.1e}"
+            )
+        if not math.isfinite(correction_size):
+            raise SimulationError(f"step {step}: non-finite residual in the body equations")
+        system.check(solution, velocity, step)
+        self.flow.commit(system, solution, position, heading, np.zeros(2))
+        self._previous_velocity = self._velocity
+        self._velocity, self._position, self._heading = velocity, position, heading
+        self._force, self._moment = solution.force.copy(), solution.moment
+        self.last_solution = solution
+
+
+@dataclass(frozen=True)
+class ForcedRun:
+    """A swimmer trajectory under tau = A sin(f t), held per control step, from rest.
+
+    Attributes: t (T + 1,) [s]; u, v, omega, x, y, theta (T + 1,); tau (T,) torque held
+    over each step; force (T, 2) body-frame fluid force and moment (T,) at the end of
+    each step; bound_circulation (T,); wake_positions (M, 2), wake_circulations (M,) at
+    the end; snapshot_times (S,), snapshot_sizes (S,), snapshot_positions (sum M_s, 2),
+    snapshot_circulations (sum M_s,): wake snapshots; wall_seconds; iterations (Newton
+    iterations in all); steps.
+    """
+
+    t: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    tau: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    bound_circulation: np.ndarray
+    wake_positions: np.ndarray
+    wake_circulations: np.ndarray
+    snapshot_times: np.ndarray
+    snapshot_sizes: np.ndarray
+    snapshot_positions: np.ndarray
+    snapshot_circulations: np.ndarray
+    wall_seconds: float
+    iterations: int
+    steps: int
+
+
+def simulate_forced(params: SwimmerParams | None, amplitude: float, duration: float,
+                    control_dt: float = 0.1, substeps: int = 1,
+                    geometry: Contour | None = None, frequency: float = 1.0,
+                    snapshot_every: int = 0, swimmer: Swimmer | None = None,
+                    progress: bool = False) -> ForcedRun:  # fmt: skip
+    """Swim from rest under tau = amplitude sin(frequency t), held per control step.
+
+    Args:
+        params, geometry, control_dt, substeps: as for :class:`Swimmer` (ignored when a
+            ready ``swimmer`` is passed; it is reset).
+        amplitude: A [torque]; frequency: f [rad/s]; duration: [s], a whole number of
+            control steps.
+        snapshot_every: keep a wake snapshot every this many control steps (0: none).
+        progress: show a tqdm progress bar.
+    """
+    amp = checks.finite("amplitude", amplitude)
+    freq = checks.finite("frequency", frequency)
+    sim = swimmer or Swimmer(params, geometry, control_dt, substeps)
+    sim.reset()
+    steps = round(checks.positive("duration", duration) / sim.control_dt)
+    if steps < 1:
+        raise ParameterError(f"duration must be at least one control step, got {duration!r}")
+    states = np.zeros((steps + 1, 7))
+    tau = amp * np.sin(freq * sim.control_dt * np.arange(steps))
+    force, moment, bound = np.zeros((steps, 2)), np.zeros(steps), np.zeros(steps)
+    snap_t: list[float] = []
+    snap_p: list[np.ndarray] = []
+    snap_g: list[np.ndarray] = []
+    iterator: Iterable[int] = range(steps)
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(range(steps), desc="swim", unit="step", leave=False)
+    start = clock.perf_counter()
+    start_iterations = sim.iterations
+    for k in iterator:
+        sim.step(float(tau[k]))
+        states[k + 1] = (sim.time, sim.u, sim.v, sim.omega, sim.x, sim.y, sim.theta)
+        force[k], moment[k], bound[k] = sim.force_body, sim.moment, sim.bound_circulation
+        if snapshot_every and (k + 1) % snapshot_every == 0:
+            snap_t.append(sim.time)
+            snap_p.append(sim.wake_positions)
+            snap_g.append(sim.wake_circulations)
+    wall = clock.perf_counter() - start
+    cols = states.T
+    return ForcedRun(
+        t=cols[0], u=cols[1], v=cols[2], omega=cols[3], x=cols[4], y=cols[5], theta=cols[6],
+        tau=tau, force=force, moment=moment, bound_circulation=bound,
+        wake_positions=sim.wake_positions, wake_circulations=sim.wake_circulations,
+        snapshot_times=np.array(snap_t), snapshot_sizes=np.array([len(g) for g in snap_g],
+                                                                 dtype=np.int64),
+        snapshot_positions=np.concatenate(snap_p) if snap_p else np.zeros((0, 2)),
+        snapshot_circulations=np.concatenate(snap_g) if snap_g else np.zeros(0),
+        wall_seconds=wall, iterations=sim.iterations - start_iterations, steps=steps,
+    )  # fmt: skip

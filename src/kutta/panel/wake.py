@@ -1,0 +1,136 @@
+"""The free wake: cored point vortices kept in the inertial (world) frame.
+
+The wake is stored in the world frame whatever the body does (a wake stored in a moving
+frame is one of VALIDATION.md's failure modes). Body-induced velocities are evaluated in
+the body frame and rotated back.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kutta.errors import SimulationError
+from kutta.panel import kernels
+
+#: Initial number of vortex slots; the storage doubles when full.
+_INITIAL_CAPACITY = 1024
+
+
+def rotation(angle: float) -> np.ndarray:
+    """(2, 2) rotation matrix R(angle): body-frame components -> world-frame components."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+class Wake:
+    """Point vortices of the wake: positions (M, 2) world [BL], circulations (M,) [BL^2/s].
+
+    Circulation is counter-clockwise positive.
+    """
+
+    def __init__(self, capacity: int = _INITIAL_CAPACITY) -> None:
+        self._positions = np.zeros((max(capacity, 1), 2))
+        self._circulations = np.zeros(max(capacity, 1))
+        self._size = 0
+
+    @property
+    def size(self) -> int:
+        """M, the number of vortices."""
+        return self._size
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(M, 2) float64 vortex positions, world frame [BL] (a view; do not keep it)."""
+        return self._positions[: self._size]
+
+    @property
+    def circulations(self) -> np.ndarray:
+        """(M,) float64 vortex circulations [BL^2/s] (a view)."""
+        return self._circulations[: self._size]
+
+    @property
+    def total_circulation(self) -> float:
+        """Sum of the circulations [BL^2/s]."""
+        return float(np.sum(self.circulations))
+
+    def clear(self) -> None:
+        """Remove every vortex."""
+        self._size = 0
+
+    def append(self, position: np.ndarray, circulation: float) -> None:
+        """Add one vortex at ``position`` (2,) world [BL]."""
+        if self._size == self._positions.shape[0]:
+            grown = 2 * self._positions.shape[0]
+            self._positions = np.resize(self._positions, (grown, 2))
+            self._circulations = np.resize(self._circulations, grown)
+        self._positions[self._size] = position
+        self._circulations[self._size] = circulation
+        self._size += 1
+
+    def displace(self, displacement: np.ndarray) -> None:
+        """Move every vortex by ``displacement`` (M, 2) world [BL]; refuse non-finite moves."""
+        if not np.all(np.isfinite(displacement)):
+            raise SimulationError("wake convection produced a non-finite vortex velocity")
+        self._positions[: self._size] += displacement
+
+    def impulse(self) -> np.ndarray:
+        """(2,) sum of Gamma_k (y_k, -x_k) [BL^3/s], the wake's fluid impulse per density."""
+        p, g = self.positions, self.circulations
+        return np.array([float(np.sum(g * p[:, 1])), -float(np.sum(g * p[:, 0]))])
+
+    def copy(self) -> Wake:
+        """An independent copy."""
+        other = Wake(self._positions.shape[0])
+        other._positions[:] = self._positions
+        other._circulations[:] = self._circulations
+        other._size = self._size
+        return other
+
+
+def to_body(points_world: np.ndarray, position: np.ndarray, heading: float) -> np.ndarray:
+    """(P, 2) body-frame coordinates of world points (P, 2), body at ``position``, ``heading``."""
+    return np.asarray((points_world - position) @ rotation(heading))
+
+
+def to_world(points_body: np.ndarray, position: np.ndarray, heading: float) -> np.ndarray:
+    """(P, 2) world coordinates of body-frame points (P, 2)."""
+    return np.asarray(points_body @ rotation(heading).T + position)
+
+
+def guard(wake: Wake, nodes_body: np.ndarray, position: np.ndarray, heading: float,
+          min_distance: float, exclusion_radius: float) -> int:  # fmt: skip
+    """Keep the wake outside the body at its current pose; return how many vortices moved.
+
+    Vortices inside the contour, or nearer than ``min_distance`` [BL] to it (except within
+    ``exclusion_radius`` of the trailing edge, node 0, where they are shed), are put back at
+    ``min_distance`` along the nearest panel's outward normal.
+    """
+    if wake.size == 0:
+        return 0
+    body_points = np.ascontiguousarray(to_body(wake.positions, position, heading))
+    moved = kernels.guard_points(nodes_body, body_points, min_distance, nodes_body[0],
+                                 exclusion_radius)  # fmt: skip
+    if moved:
+        wake.positions[:] = to_world(body_points, position, heading)
+    return int(moved)
+
+
+def velocities(wake: Wake, nodes_body: np.ndarray, sigma: np.ndarray, gamma: float,
+               position: np.ndarray, heading: float, stream_world: np.ndarray,
+               core_radius: float, center_body: np.ndarray,
+               far_radius: float) -> np.ndarray:  # fmt: skip
+    """(M, 2) world velocity [BL/s] of every wake vortex: body panels + wake + free stream."""
+    if wake.size == 0:
+        return np.zeros((0, 2))
+    body_points = np.ascontiguousarray(to_body(wake.positions, position, heading))
+    from_body = kernels.body_velocity(nodes_body, sigma, gamma, body_points, center_body,
+                                      far_radius)  # fmt: skip
+    world = from_body @ rotation(heading).T
+    world += kernels.vortex_self_velocity(
+        np.ascontiguousarray(wake.positions),
+        np.ascontiguousarray(wake.circulations),
+        core_radius * core_radius,
+    )
+    return np.asarray(world + stream_world)

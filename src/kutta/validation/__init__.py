@@ -1,0 +1,1 @@
+"""Validation cases of the panel method (pure numpy; figures in kutta.plotting)."""
