@@ -1,0 +1,172 @@
+"""Executors: in-process, a local process pool, and Ray (an optional extra)."""
+
+from __future__ import annotations
+
+import abc
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent import futures
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, TypeVar
+
+from kutta import checks
+from kutta.errors import KuttaError, ParameterError
+from kutta.parallel.threads import pin_worker_threads, single_threaded_environment
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: Names accepted by :func:`make_executor`.
+BACKENDS = ("auto", "inprocess", "process", "ray")
+#: Times an item is retried after its worker died or it raised, before it is reported.
+DEFAULT_RETRIES = 2
+
+
+class WorkerError(KuttaError, RuntimeError):
+    """An item failed on every attempt; the message names the item and the last error."""
+
+
+class Executor(abc.ABC):
+    """Maps a function over items, returning results in the items' order."""
+
+    #: Number of items that run at the same time.
+    workers: int = 1
+
+    @abc.abstractmethod
+    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        """``[function(item) for item in items]``, computed by this executor's workers."""
+
+    def close(self) -> None:  # noqa: B027 - most executors hold nothing to release
+        """Release the workers (idempotent)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+class InProcessExecutor(Executor):
+    """Runs every item in this process, in order (the default for one worker)."""
+
+    def __init__(self, retries: int = DEFAULT_RETRIES) -> None:
+        self.retries = _retries(retries)
+        self.workers = 1
+
+    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        results: list[R] = []
+        for index, item in enumerate(items):
+            for attempt in range(self.retries + 1):
+                try:
+                    results.append(function(item))
+                    break
+                except KuttaError as error:
+                    if attempt == self.retries:
+                        raise WorkerError(_failure(index, attempt + 1, error)) from error
+        return results
+
+
+class ProcessPoolExecutor(Executor):
+    """A pool of ``workers`` local processes, each with one compute thread.
+
+    Workers are started with the ``spawn`` method and live as long as the executor, so
+    their start-up (importing kutta, loading compiled kernels) is paid once. When a
+    worker dies mid-item the pool is rebuilt and only the unfinished items run again;
+    finished results are kept.
+    """
+
+    def __init__(self, workers: int | None = None, retries: int = DEFAULT_RETRIES) -> None:
+        count = os.cpu_count() or 1 if workers is None else workers
+        self.workers = checks.positive_int("workers", count)
+        self.retries = _retries(retries)
+        self._pool: futures.ProcessPoolExecutor | None = None
+
+    def _ensure_pool(self) -> futures.ProcessPoolExecutor:
+        if self._pool is None:
+            with single_threaded_environment():
+                self._pool = futures.ProcessPoolExecutor(
+                    max_workers=self.workers,
+                    mp_context=multiprocessing.get_context("spawn"),
+                    initializer=pin_worker_threads,
+                )
+        return self._pool
+
+    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        results: dict[int, R] = {}
+        attempts = dict.fromkeys(range(len(items)), 0)
+        pending = list(range(len(items)))
+        while pending:
+            pool = self._ensure_pool()
+            submitted = {pool.submit(function, items[i]): i for i in pending}
+            pending = []
+            broken = False
+            last: BaseException
+            for future in futures.as_completed(submitted):
+                index = submitted[future]
+                try:
+                    results[index] = future.result()
+                    continue
+                except BrokenProcessPool as error:
+                    broken, last = True, error
+                except Exception as error:  # reported with the item below
+                    last = error
+                attempts[index] += 1
+                if attempts[index] > self.retries:
+                    self._discard_pool(wait=not broken)
+                    raise WorkerError(_failure(index, attempts[index], last)) from last
+                pending.append(index)
+            if broken:
+                self._discard_pool(wait=False)
+            pending.sort()
+        return [results[i] for i in range(len(items))]
+
+    def _discard_pool(self, wait: bool) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=wait, cancel_futures=True)
+            self._pool = None
+
+    def close(self) -> None:
+        self._discard_pool(wait=True)
+
+
+def make_executor(
+    backend: str = "auto",
+    workers: int | None = None,
+    address: str | None = None,
+    retries: int = DEFAULT_RETRIES,
+) -> Executor:
+    """The executor called ``backend``.
+
+    Args:
+        backend: ``"auto"`` (a process pool when more than one worker is available,
+            else in-process), ``"inprocess"``, ``"process"`` or ``"ray"``.
+        workers: parallel workers; every core by default (``os.cpu_count()``).
+        address: Ray only: the address of a running cluster (``ray start --head``);
+            a local cluster of ``workers`` CPUs is started when omitted.
+        retries: attempts after the first for an item whose worker died or that raised.
+    """
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if address is not None and backend != "ray":
+        raise ParameterError(f"--address only applies to the ray backend, not {backend!r}")
+    count = checks.positive_int("workers", workers) if workers is not None else os.cpu_count() or 1
+    if backend == "ray":
+        from kutta.parallel.ray_executor import RayExecutor
+
+        return RayExecutor(workers=count, address=address, retries=retries)
+    if backend == "process" or (backend == "auto" and count > 1):
+        return ProcessPoolExecutor(count, retries)
+    return InProcessExecutor(retries)
+
+
+def _retries(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ParameterError(f"retries must be a whole number >= 0, got {value!r}")
+    return value
+
+
+def _failure(index: int, attempts: int, error: BaseException) -> str:
+    return (
+        f"item {index} failed on {attempts} attempt(s); last error: {type(error).__name__}: {error}"
+    )

@@ -1,0 +1,74 @@
+"""The Ray backend (``pip install kutta[ray]``): a local or remote Ray cluster.
+
+Each item is a Ray task with one CPU. Ray retries a task whose worker process died
+(``max_retries``) and, with ``retry_exceptions``, one that raised; after that the item is
+reported as a :class:`~kutta.parallel.executors.WorkerError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+from kutta import checks
+from kutta.errors import ParameterError
+from kutta.parallel.executors import Executor, WorkerError, _failure, _retries
+from kutta.parallel.threads import THREAD_VARIABLES
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def _import_ray() -> Any:
+    try:
+        import ray  # type: ignore[import-not-found,unused-ignore]
+    except ImportError:
+        raise ParameterError(
+            "the ray backend needs Ray: install it with `pip install kutta[ray]`"
+        ) from None
+    return ray
+
+
+class RayExecutor(Executor):
+    """Runs items as Ray tasks on a cluster (started locally unless ``address`` is given)."""
+
+    def __init__(self, workers: int, address: str | None = None, retries: int = 2) -> None:
+        self.workers = checks.positive_int("workers", workers)
+        self.retries = _retries(retries)
+        self._ray = _import_ray()
+        self._started_here = False
+        if not self._ray.is_initialized():
+            runtime_env = {"env_vars": dict.fromkeys(THREAD_VARIABLES, "1")}
+            if address is None:
+                self._ray.init(num_cpus=self.workers, include_dashboard=False,
+                               runtime_env=runtime_env, log_to_driver=False)  # fmt: skip
+            else:
+                self._ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
+            self._started_here = True
+        self._remote = self._ray.remote(num_cpus=1, max_retries=self.retries,
+                                        retry_exceptions=True)(_call)  # fmt: skip
+
+    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
+        references = [self._remote.remote(function, item) for item in items]
+        results: list[R] = []
+        for index, reference in enumerate(references):
+            try:
+                results.append(self._ray.get(reference))
+            except Exception as error:  # Ray wraps worker deaths and task errors
+                for pending in references[index + 1 :]:
+                    self._ray.cancel(pending)
+                raise WorkerError(_failure(index, self.retries + 1, error)) from error
+        return results
+
+    def close(self) -> None:
+        if self._started_here and self._ray.is_initialized():
+            self._ray.shutdown()
+            self._started_here = False
+
+
+def _call(function: Callable[[Any], Any], item: Any) -> Any:
+    """Run one item inside a Ray worker with one compute thread."""
+    from kutta.parallel.threads import pin_worker_threads
+
+    pin_worker_threads()
+    return function(item)
