@@ -21,7 +21,7 @@ R = TypeVar("R")
 
 def _import_ray() -> Any:
     try:
-        import ray  # type: ignore[import-not-found,unused-ignore]
+        import ray
     except ImportError:
         raise ParameterError(
             "the ray backend needs Ray: install it with `pip install kutta[ray]`"
@@ -57,7 +57,9 @@ class RayExecutor(Executor):
             except Exception as error:  # Ray wraps worker deaths and task errors
                 for pending in references[index + 1 :]:
                     self._ray.cancel(pending)
-                raise WorkerError(_failure(index, self.retries + 1, error)) from error
+                cause = getattr(error, "cause", None)  # RayTaskError wraps the task's own error
+                original = cause if isinstance(cause, BaseException) else error
+                raise WorkerError(_failure(index, self.retries + 1, original)) from error
         return results
 
     def close(self) -> None:

@@ -1,0 +1,66 @@
+"""The Ray backend on a local two-CPU cluster (runs when Ray is installed: kutta[ray])."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kutta.errors import SimulationError
+from kutta.parallel import InProcessExecutor, WorkerError, make_executor
+
+ray = pytest.importorskip("ray")
+
+pytestmark = pytest.mark.ray
+
+# Ray workers do not see the tests' directory: ship this module's functions by value.
+ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+
+def seeded_draws(seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).normal(size=5)
+
+
+def die_once(item: tuple[int, str]) -> int:
+    value, marker = item
+    if value == 2 and not Path(marker).exists():
+        Path(marker).write_text("died")
+        os._exit(1)
+    return value * 10
+
+
+def fail_in_simulation(value: int) -> int:
+    if value == 1:
+        raise SimulationError("residual 1e-3 over tolerance at step 17")
+    return value
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[object]:
+    executor = make_executor("ray", workers=2, retries=1)
+    yield executor
+    executor.close()
+
+
+def test_ray_results_match_in_process_bit_for_bit(cluster: object) -> None:
+    seeds = [3, 1, 4, 1, 5]
+    local = InProcessExecutor().map(seeded_draws, seeds)
+    remote = cluster.map(seeded_draws, seeds)  # type: ignore[attr-defined]
+    for a, b in zip(local, remote, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_ray_retries_a_dead_worker(cluster: object, tmp_path: Path) -> None:
+    marker = str(tmp_path / "died-once")
+    result = cluster.map(die_once, [(i, marker) for i in range(4)])  # type: ignore[attr-defined]
+    assert result == [0, 10, 20, 30]
+    assert Path(marker).exists()
+
+
+def test_ray_reports_an_item_that_keeps_failing(cluster: object) -> None:
+    with pytest.raises(WorkerError, match=r"item 1 failed .*residual 1e-3"):
+        cluster.map(fail_in_simulation, [0, 1, 2])  # type: ignore[attr-defined]
