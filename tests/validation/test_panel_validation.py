@@ -7,6 +7,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from kutta.panel.cycle import cycle_shape
 from kutta.panel.swimmer import Swimmer, simulate_forced
 from kutta.sleigh.limit_cycle import analyse
 from kutta.validation import cases
@@ -23,7 +24,7 @@ def test_full_case_passes(case: Callable[[bool], cases.CaseResult]) -> None:
 def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
     run = simulate_forced(None, 1.0, 100.0)
     cycle = analyse(run.t, run.u, run.omega, 40.0)
-    # the paper's swimmer: u0 = 0.606 BL/s; the defaults give about 0.5 (docs)
+    # the paper's swimmer: u0 = 0.606 BL/s; the defaults give 0.64 (docs)
     assert 0.3 < cycle.mean_u < 1.0
     assert 0.5 < cycle.omega_amplitude < 2.0
     assert abs(cycle.mean_omega) < 0.05
@@ -34,6 +35,28 @@ def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
     frequency = np.fft.rfftfreq(u.size, 0.1) * 2 * np.pi
     # figure 8: u oscillates at twice the forcing frequency
     assert frequency[np.argmax(spectrum)] == pytest.approx(2.0, abs=0.2)
+
+
+#: The paper's swimmer: u0 = 0.606 BL/s at A = 1.0, 1.90 at A = 1.2 (Fig. 3).
+PAPER_SPEEDS = {1.0: 0.606, 1.2: 1.90}
+#: The defaults give 0.636 and 1.742 (+5 %, -8 %; docs/panel-method.md): 10 % allowed.
+SPEED_TOLERANCE = 0.10
+#: Measured lags 130.7 deg (A = 1.0) and 116.2 deg (A = 1.2); the previous defaults'
+#: crescent lagged 140.5 and 127.6; an open figure-8 lags about 90.
+LARGEST_LAG = {1.0: 135.0, 1.2: 122.0}
+
+
+@pytest.mark.parametrize("amplitude", [1.0, 1.2])
+def test_swimmer_speed_and_open_figure_eight_match_the_paper(amplitude: float) -> None:
+    run = simulate_forced(None, amplitude, 100.0)
+    shape = cycle_shape(run.t, run.u, run.omega, 12.0 * np.pi)
+    assert shape.mean_u == pytest.approx(PAPER_SPEEDS[amplitude], rel=SPEED_TOLERANCE)
+    assert 90.0 < shape.second_harmonic_lag < LARGEST_LAG[amplitude]
+    late = run.t >= 100.0 - 2.0 * np.pi
+    deviation = run.u[late] - np.mean(run.u[late])
+    half = np.array_split(deviation, 2)
+    # u - u0 changes sign within each half stroke (u oscillates at twice the forcing)
+    assert all(np.min(h) < 0.0 < np.max(h) for h in half)
 
 
 @pytest.mark.parametrize("seed", [11, 12, 13])

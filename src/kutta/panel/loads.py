@@ -80,6 +80,34 @@ def added_mass(body: BodySolver) -> np.ndarray:
     return np.asarray(-body.options.density * potentials @ weights.T)
 
 
+def bound_impulse(body: BodySolver, potential: np.ndarray, bound_circulation: float,
+                  position: np.ndarray, heading: float) -> np.ndarray:  # fmt: skip
+    """(2,) -rho oint phi n ds + rho Gamma_b (y_TE, -x_TE), world frame: the body-bound
+    part of the fluid impulse, consistent with the pressure force.
+
+    Args:
+        potential: (N,) phi at the control points, the one the pressure used (cut at the
+            TE node) [BL^2/s].
+        bound_circulation: Gamma_b = gamma L [BL^2/s], Kelvin's bound circulation.
+        position: (2,) body origin, world [BL]; heading: [rad].
+
+    Integrating rho oint u_t (y, -x) ds by parts gives this with the jump of phi at the TE
+    in place of Gamma_b. The two differ in the discrete method: the midpoint tangential
+    velocities of constant-strength source panels carry a spurious circulation (4 % of
+    gamma L at 100 panels on a NACA 0018), so the sum of the "circulations" is not zero
+    and :func:`surface_impulse` depends on the origin and drifts as the body travels. With
+    Gamma_b, bound plus wake circulation is zero (Kelvin) and the impulse is
+    origin-independent (docs/panel-method.md, "Fluid impulse").
+    """
+    c = body.contour
+    turn = np.array([[math.cos(heading), -math.sin(heading)],
+                     [math.sin(heading), math.cos(heading)]])  # fmt: skip
+    surface = -body.options.density * (np.asarray(potential) * c.lengths) @ c.normals
+    te = turn @ c.trailing_edge + np.asarray(position, dtype=np.float64)
+    edge = body.options.density * bound_circulation * np.array([te[1], -te[0]])
+    return np.asarray(turn @ surface + edge)
+
+
 def surface_impulse(body: BodySolver, tangential_velocity: np.ndarray, velocity: np.ndarray,
                     position: np.ndarray, heading: float) -> np.ndarray:  # fmt: skip
     """(2,) rho oint u_t (y, -x) ds, world frame: the body-bound part of the fluid impulse.

@@ -1,7 +1,7 @@
 """The free-swimming hydrofoil: a rigid foil driven by an internal rotor's torque.
 
-Three degrees of freedom (x, y, theta) of the body's reference point C, the foil's area
-centroid (its centre of mass; docs/panel-method.md, "Swimmer"). Body frame: origin at C,
+Three degrees of freedom (x, y, theta) of the body's centre of mass C, on the chord at
+``SwimmerParams.center_of_mass`` (docs/panel-method.md, "Swimmer"). Body frame: origin at C,
 X_b along the chord towards the leading edge, Y_b to its left. State and units:
 
 - u, v: velocity of C along X_b, Y_b [BL/s] (u is the paper's surge speed; for a rigid
@@ -69,18 +69,22 @@ class SwimmerParams:
         tolerance: Newton stops when the velocity correction is below this [BL/s].
         max_iterations: Newton iterations allowed per step.
         kutta: ``"pressure"`` (paper) or ``"velocity"``.
+        center_of_mass: chord station of the centre of mass C, as a fraction of the
+            chord from the leading edge, in (0, 1); None puts C at the area centroid
+            (0.42 for a NACA 0018). C is the body frame's origin.
     """
 
-    mass: float = 0.5
+    mass: float = 0.4
     inertia: float = 1.0
-    damping_u: float = 0.025
-    damping_v: float = 0.025
+    damping_u: float = 0.035
+    damping_v: float = 0.1
     damping_omega: float = 0.05
     density: float = 1.0
     core_radius: float = 0.02
     tolerance: float = 1e-9
     max_iterations: int = 30
     kutta: str = "pressure"
+    center_of_mass: float | None = None
     solver: SolverOptions = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -90,6 +94,12 @@ class SwimmerParams:
             object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
         object.__setattr__(self, "max_iterations",
                            checks.positive_int("max_iterations", self.max_iterations))  # fmt: skip
+        if self.center_of_mass is not None:
+            station = checks.finite("center_of_mass", self.center_of_mass)
+            if not 0.0 < station < 1.0:
+                raise ParameterError(f"center_of_mass must be in (0, 1) chords from the "
+                                     f"leading edge, got {station!r}")  # fmt: skip
+            object.__setattr__(self, "center_of_mass", station)
         options = SolverOptions(density=self.density, core_radius=self.core_radius,
                                 kutta=self.kutta)  # fmt: skip
         object.__setattr__(self, "solver", options)
@@ -138,7 +148,9 @@ class Swimmer:
         if not chord.sharp_trailing_edge:
             raise ParameterError("the swimmer's geometry must have a sharp trailing edge")
         self.chord_contour = chord
-        self.body = BodySolver(chord.moved(chord.centroid, math.pi), self.params.solver)
+        station = self.params.center_of_mass
+        origin = chord.centroid if station is None else np.array([station, 0.0])
+        self.body = BodySolver(chord.moved(origin, math.pi), self.params.solver)
         self.control_dt = checks.positive("control_dt", control_dt)
         self.substeps = checks.positive_int("substeps", substeps)
         self.flow = UnsteadyFlow(self.body)

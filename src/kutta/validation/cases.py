@@ -16,7 +16,7 @@ import numpy as np
 
 from kutta.panel import geometry
 from kutta.panel.flow import UnsteadyFlow
-from kutta.panel.loads import added_mass, steady_flow, surface_impulse
+from kutta.panel.loads import added_mass, bound_impulse, steady_flow
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
 from kutta.panel.solver import BodySolver
 from kutta.panel.swimmer import Swimmer, SwimmerParams
@@ -217,25 +217,33 @@ def frame_invariance(quick: bool = False) -> CaseResult:
                       "max body-frame force difference, moved and turned", {})  # fmt: skip
 
 
-def momentum(quick: bool = False) -> CaseResult:
-    """Free body, no dissipation, internal torque only: body + fluid momentum stays 0."""
-    panels = 100 if quick else 400
-    params = SwimmerParams(damping_u=0.0, damping_v=0.0, damping_omega=0.0)
-    swimmer = Swimmer(params, geometry.naca_symmetric(0.18, panels), control_dt=0.1)
+def momentum_drift(panels: int, steps: int, substeps: int = 1) -> float:
+    """max |P_body + P_fluid| / max |P_body| of a free NACA 0018 from rest under
+    tau = sin t, no dissipation (the total must stay 0), control dt 0.1 s, m = 0.5, I = 1
+    (fixed here so that the measured figures do not move with the swimmer's defaults)."""
+    params = SwimmerParams(mass=0.5, inertia=1.0, damping_u=0.0, damping_v=0.0,
+                           damping_omega=0.0)  # fmt: skip
+    swimmer = Swimmer(params, geometry.naca_symmetric(0.18, panels), 0.1, substeps)
     totals, bodies = [], []
-    for k in range(50 if quick else 100):
+    for k in range(steps):
         swimmer.step(math.sin(0.1 * k))
         solution = swimmer.last_solution
         body = swimmer.body_momentum()
-        fluid = surface_impulse(swimmer.body, solution.tangential_velocity,
-                                np.array([swimmer.u, swimmer.v, swimmer.omega]),
-                                np.array([swimmer.x, swimmer.y]), swimmer.theta)  # fmt: skip
+        fluid = bound_impulse(swimmer.body, solution.potential, solution.bound_circulation,
+                              np.array([swimmer.x, swimmer.y]), swimmer.theta)  # fmt: skip
         totals.append(body + fluid + params.density * swimmer.flow.wake.impulse())
         bodies.append(body)
-    worst = float(np.max(np.abs(totals)) / np.max(np.abs(bodies)))
-    # the body-bound impulse of a rotating foil converges slowly in N (like m66): over
-    # 10 s measured 14.7 % at 100 panels, 8.6 % at 200, 5.8 % at 400; 8.0 % over 5 s at 100
-    return CaseResult("momentum", worst, 0.0, worst, 0.12 if quick else 0.08,
+    return float(np.max(np.abs(totals)) / np.max(np.abs(bodies)))
+
+
+def momentum(quick: bool = False) -> CaseResult:
+    """Free body, no dissipation, internal torque only: body + fluid momentum stays 0."""
+    panels = 100 if quick else 400
+    worst = momentum_drift(panels, 50 if quick else 100)
+    # Kelvin-consistent impulse (loads.bound_impulse); over 10 s at dt = 0.1 measured
+    # 6.6 % at 100 panels, 5.4 % at 200, 4.8 % at 400 (dt's share grows with N: 3.5 % at
+    # 100 panels and 1.8 % at 200 with 8 substeps); 7.8 % over 5 s at 100 panels
+    return CaseResult("momentum", worst, 0.0, worst, 0.09 if quick else 0.055,
                       f"max |P_body + P_fluid| / max |P_body|, {panels} panels", {})  # fmt: skip
 
 
