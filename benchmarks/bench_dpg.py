@@ -1,0 +1,150 @@
+"""Speed of the paper's DPG on the surrogate: updates, rollouts, the whole stage.
+
+Prints (paper's figures from its Intel Xeon Gold 6148F, TensorFlow/Keras, beside):
+
+* seconds per 1000 DPG updates at the paper's settings (1000 sampled transitions, critic
+  and actor fits of 5 epochs in mini-batches of 32; PAPER-NOTES item 7) -- paper: 966 s;
+* the same fit done by torch autograd + torch.optim.Adam, for comparison;
+* seconds for 10 sleigh trajectories of 100 s with the actor in the loop -- paper: 6.1 s;
+* the projected time of the surrogate stage (3000 iterations of 10 trajectories and 10
+  updates), and with ``--measure-iterations N`` the trainer's own time for N iterations.
+
+Run: ``.venv/bin/python benchmarks/bench_dpg.py [--updates 200] [--measure-iterations 30]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import describe
+from kutta.agents.buffer import ReplayBuffer
+from kutta.agents.config import load_config
+from kutta.agents.dpg import DPGSettings, Learner, update
+from kutta.agents.exploration import ExplorationSettings
+from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
+from kutta.agents.networks import Actor, Critic
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.trainer import add_to_buffer, train
+
+PAPER_SECONDS_PER_1000_UPDATES = 16.1 * 60
+PAPER_SECONDS_PER_10_TRAJECTORIES = 6.1
+
+
+def _trajectories(actor: Actor, count: int, seed: int) -> list:  # type: ignore[type-arg]
+    specs = [EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
+             for i in range(count)]  # fmt: skip
+    return rollout(actor.numpy_state(), EnvironmentSpec("sleigh", {"params": "low-speed"}), specs)
+
+
+def bench_rollouts(actor: Actor, repeats: int) -> float:
+    _trajectories(actor, 10, 0)  # warm-up (numba, gymnasium)
+    started = time.perf_counter()
+    for r in range(repeats):
+        _trajectories(actor, 10, 100 * r)
+    return (time.perf_counter() - started) / repeats
+
+
+def bench_updates(actor: Actor, critic: Critic, count: int) -> float:
+    buffer = ReplayBuffer()
+    for seed in range(0, 100, 10):  # 100 trajectories: 1e5 transitions
+        add_to_buffer(buffer, _trajectories(actor, 10, seed))
+    learner = Learner.create(actor, critic, AdamSettings())
+    rng = np.random.default_rng(0)
+    update(learner, buffer, rng, DPGSettings(), alpha=0.01)  # warm-up (numba compile)
+    started = time.perf_counter()
+    for _ in range(count):
+        update(learner, buffer, rng, DPGSettings(), alpha=0.01)
+    return (time.perf_counter() - started) / count * 1000.0
+
+
+def bench_torch_fit(critic: Critic, fits: int) -> tuple[float, float]:
+    """Seconds per fit (5 epochs x 32 mini-batches of 1000 samples): kernel, torch."""
+    rng = np.random.default_rng(0)
+    inputs, targets = rng.normal(size=(1000, 5)), rng.normal(size=(1000, 1))
+    order = epoch_orders(rng, 1000, 5)
+    model = FittedNetwork(critic)
+    fit(model, inputs, targets, order, 32)
+    started = time.perf_counter()
+    for _ in range(fits):
+        fit(model, inputs, targets, order, 32)
+    kernel = (time.perf_counter() - started) / fits
+    optimiser = torch.optim.Adam(critic.parameters(), lr=1e-3, eps=1e-7, fused=True)
+    x, y = torch.from_numpy(inputs), torch.from_numpy(targets)
+    started = time.perf_counter()
+    for _ in range(fits):
+        for epoch in range(5):
+            for start in range(0, 1000, 32):
+                index = torch.from_numpy(order[epoch, start : start + 32])
+                optimiser.zero_grad()
+                torch.nn.functional.mse_loss(critic(x[index]), y[index]).backward()
+                optimiser.step()
+    return kernel, (time.perf_counter() - started) / fits
+
+
+def measure_stage(iterations: int) -> float:
+    """Seconds per iteration of the real trainer at the paper's settings."""
+    out = tempfile.mkdtemp(prefix="kutta-bench-")
+    try:
+        config = load_config("surrogate-dpg", None, [f"iterations={iterations}",
+                             "tensorboard=false", "progress_bar=false", "evaluate_every=10",
+                             f"checkpoint_every={max(1, iterations // 2)}"])  # fmt: skip
+        started = time.perf_counter()
+        train(config, out)
+        return (time.perf_counter() - started) / iterations
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--updates", type=int, default=200, help="DPG updates to time")
+    parser.add_argument("--rollouts", type=int, default=10, help="batches of 10 to time")
+    parser.add_argument("--measure-iterations", type=int, default=0,
+                        help="also time this many real trainer iterations")  # fmt: skip
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    print(describe())
+    rng = np.random.default_rng(0)
+    actor, critic = Actor(), Critic()
+    actor.initialise(rng)
+    critic.initialise(rng)
+    rollout_seconds = bench_rollouts(actor, args.rollouts)
+    update_seconds = bench_updates(actor, critic, args.updates)
+    kernel_fit, torch_fit = bench_torch_fit(critic, 10)
+    per_iteration = rollout_seconds + 10 * update_seconds / 1000.0
+    print(
+        f"1000 DPG updates (paper settings):   {update_seconds:8.1f} s   "
+        f"(paper {PAPER_SECONDS_PER_1000_UPDATES:.0f} s; bar 60 s)"
+    )
+    print(
+        f"one fit, numba kernel / torch Adam:  {kernel_fit * 1e3:8.1f} ms / "
+        f"{torch_fit * 1e3:.1f} ms "
+        f"({kernel_fit / 160 * 1e6:.0f} / {torch_fit / 160 * 1e6:.0f} us per Adam step)"
+    )
+    print(
+        f"10 sleigh trajectories of 100 s:     {rollout_seconds:8.3f} s   "
+        f"(paper {PAPER_SECONDS_PER_10_TRAJECTORIES} s; bar 0.3 s)"
+    )
+    print(
+        f"surrogate stage, projected:          {3000 * per_iteration / 60:8.1f} min "
+        "(3000 iterations; bar 30 min)"
+    )
+    if args.measure_iterations:
+        measured = measure_stage(args.measure_iterations)
+        print(
+            f"trainer, measured per iteration:     {measured:8.3f} s over "
+            f"{args.measure_iterations} -> {3000 * measured / 60:.1f} min for 3000"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,307 @@
+"""Configuration of a training run: frozen dataclasses, TOML files, ``--set`` overrides.
+
+A run's configuration is resolved in three layers: the stage's defaults (the paper's
+settings, :data:`STAGE_DEFAULTS`), then the TOML file, then ``--set key=value`` overrides
+with dotted keys (``--set dpg.alpha=0.02``, ``--set curriculum.lows=[1.0]``). Values of
+``--set`` are read as TOML values; a bare word is a string. Every field is checked by its
+dataclass, and an unknown key is refused with the list of known ones. The resolved
+configuration is written into the run directory as ``config.toml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tomllib
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from kutta import checks
+from kutta.agents.curriculum import Curriculum
+from kutta.agents.dpg import DPGSettings
+from kutta.agents.exploration import ExplorationSettings
+from kutta.agents.pretrain import PretrainSettings
+from kutta.agents.rollout import BACKEND_IDS, EnvironmentSpec
+from kutta.errors import ParameterError
+from kutta.sleigh import DEFAULT_SUBSTEPS
+
+#: Names of the stages ``kutta train`` runs.
+STAGES = ("pretrain", "surrogate-dpg", "surrogate-dpg-random-init", "transfer", "direct-swimmer")
+#: How a DPG run initialises its actor.
+ACTOR_INITS = ("pretrain", "random", "checkpoint")
+
+
+@dataclass(frozen=True)
+class EnvironmentConfig:
+    """The environment (backend and task settings), the same task for both backends.
+
+    Attributes:
+        backend: ``"sleigh"`` (the surrogate) or ``"swimmer"`` (``kutta/Swimmer-v0``).
+        sleigh_params: sleigh preset (``"low-speed"``, ``"high-speed"``) or a .toml file.
+        dt: control interval [s].
+        episode_seconds: episode length [s] (a time limit, not a terminal state).
+        torque_limit: ``tau_m``.
+        substeps: sleigh RK4 steps per control interval.
+        swimmer: extra keyword arguments of ``kutta/Swimmer-v0``.
+    """
+
+    backend: str = "sleigh"
+    sleigh_params: str = "low-speed"
+    dt: float = 0.1
+    episode_seconds: float = 100.0
+    torque_limit: float = 4.0
+    substeps: int = DEFAULT_SUBSTEPS
+    swimmer: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKEND_IDS:
+            raise ParameterError(
+                f"environment.backend must be one of {', '.join(BACKEND_IDS)}, got {self.backend!r}"
+            )
+        for name in ("dt", "episode_seconds", "torque_limit"):
+            object.__setattr__(
+                self, name, checks.positive(f"environment.{name}", getattr(self, name))
+            )
+        checks.positive_int("environment.substeps", self.substeps)
+
+    def spec(self, batched: bool = True) -> EnvironmentSpec:
+        """The :class:`~kutta.agents.rollout.EnvironmentSpec` of this environment."""
+        kwargs: dict[str, Any] = {"dt": self.dt, "episode_seconds": self.episode_seconds,
+                                  "torque_limit": self.torque_limit}  # fmt: skip
+        if self.backend == "sleigh":
+            kwargs.update(params=self.sleigh_params, substeps=self.substeps)
+        else:
+            kwargs.update(self.swimmer)
+        return EnvironmentSpec(self.backend, kwargs, batched)
+
+
+@dataclass(frozen=True)
+class InitConfig:
+    """Where a DPG run's networks start.
+
+    Attributes:
+        actor: ``"pretrain"`` (run stage 1 first, in this run), ``"random"`` or
+            ``"checkpoint"``.
+        checkpoint: checkpoint directory to load (``actor = "checkpoint"``).
+        load_critic: also take the critic from the checkpoint (the transfer stage).
+    """
+
+    actor: str = "pretrain"
+    checkpoint: str = ""
+    load_critic: bool = False
+
+    def __post_init__(self) -> None:
+        if self.actor not in ACTOR_INITS:
+            raise ParameterError(
+                f"init.actor must be one of {', '.join(ACTOR_INITS)}, got {self.actor!r}"
+            )
+        if self.actor == "checkpoint" and not self.checkpoint:
+            raise ParameterError(
+                'init.checkpoint must name a checkpoint when init.actor = "checkpoint"'
+            )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a run needs. Paper settings as defaults (the surrogate DPG stage).
+
+    Attributes:
+        stage: one of :data:`STAGES`.
+        seed: seed of every random draw of the run.
+        iterations: DPG iterations (3000 on the surrogate).
+        trajectories_per_iteration: m, exploratory trajectories per iteration.
+        updates_per_iteration: n, DPG updates per iteration.
+        buffer_capacity: experience buffer size (3e5).
+        checkpoint_every: a full checkpoint every this many iterations (and at the end).
+        keep_checkpoints: periodic checkpoints kept on disk (the newest ones).
+        evaluate_every: every this many iterations, run the deterministic policy at
+            ``evaluation_targets`` (0: never); the Fig. 5a/5b curves.
+        evaluation_targets: u_t of the deterministic evaluation episodes [BL/s].
+        tensorboard: write TensorBoard event files.
+        progress_bar: show a progress bar on stderr.
+    """
+
+    stage: str = "surrogate-dpg"
+    seed: int = 0
+    iterations: int = 3000
+    trajectories_per_iteration: int = 10
+    updates_per_iteration: int = 10
+    buffer_capacity: int = 300_000
+    checkpoint_every: int = 50
+    keep_checkpoints: int = 2
+    evaluate_every: int = 10
+    evaluation_targets: tuple[float, ...] = (0.8, 2.5)
+    tensorboard: bool = True
+    progress_bar: bool = True
+    environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
+    exploration: ExplorationSettings = field(default_factory=ExplorationSettings)
+    dpg: DPGSettings = field(default_factory=DPGSettings)
+    curriculum: Curriculum = field(default_factory=Curriculum)
+    init: InitConfig = field(default_factory=InitConfig)
+    pretrain: PretrainSettings = field(default_factory=PretrainSettings)
+
+    def __post_init__(self) -> None:
+        if self.stage not in STAGES:
+            raise ParameterError(f"stage must be one of {', '.join(STAGES)}, got {self.stage!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"seed must be a whole number >= 0, got {self.seed!r}")
+        for name in ("iterations", "trajectories_per_iteration", "updates_per_iteration",
+                     "buffer_capacity", "checkpoint_every", "keep_checkpoints"):  # fmt: skip
+            checks.positive_int(name, getattr(self, name))
+        if isinstance(self.evaluate_every, bool) or self.evaluate_every < 0:
+            raise ParameterError(
+                f"evaluate_every must be a whole number >= 0, got {self.evaluate_every!r}"
+            )
+        targets = tuple(
+            checks.non_negative("evaluation_targets", v) for v in self.evaluation_targets
+        )
+        object.__setattr__(self, "evaluation_targets", targets)
+
+
+#: Each stage's departures from the TrainConfig defaults (dotted keys), the paper's values.
+STAGE_DEFAULTS: dict[str, dict[str, Any]] = {
+    "pretrain": {"stage": "pretrain"},
+    "surrogate-dpg": {"stage": "surrogate-dpg"},
+    "surrogate-dpg-random-init": {"stage": "surrogate-dpg-random-init", "init.actor": "random"},
+    "transfer": {
+        "stage": "transfer", "environment.backend": "swimmer", "iterations": 150,
+        "trajectories_per_iteration": 1, "updates_per_iteration": 50,
+        "exploration.kind": "gaussian", "exploration.deviation": 0.2,
+        "curriculum.starts": [0], "curriculum.lows": [0.2], "curriculum.highs": [3.0],
+        "curriculum.actor_freeze_iterations": 0, "evaluate_every": 0,
+        "checkpoint_every": 10, "init.actor": "checkpoint",
+        "init.checkpoint": "runs/surrogate-dpg/checkpoints/best", "init.load_critic": True,
+    },
+    "direct-swimmer": {
+        "stage": "direct-swimmer", "environment.backend": "swimmer", "iterations": 150,
+        "trajectories_per_iteration": 1, "updates_per_iteration": 50,
+        "exploration.kind": "gaussian", "exploration.deviation": 0.2,
+        "curriculum.starts": [0], "curriculum.lows": [0.2], "curriculum.highs": [3.0],
+        "curriculum.actor_freeze_iterations": 0, "evaluate_every": 0,
+        "checkpoint_every": 10, "init.actor": "random",
+    },
+}  # fmt: skip
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"dpg.alpha=0.02"`` -> ``("dpg.alpha", 0.02)``; the value is read as TOML."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ParameterError(f"--set expects key=value (e.g. dpg.alpha=0.02), got {text!r}")
+    try:
+        value = tomllib.loads(f"value = {raw.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key, value
+
+
+def _set_dotted(document: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    table = document
+    for part in parts[:-1]:
+        inner = table.setdefault(part, {})
+        if not isinstance(inner, dict):
+            raise ParameterError(f"{key}: {part!r} is a value, not a table")
+        table = inner
+    table[parts[-1]] = value
+
+
+def _merge(base: dict[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in extra.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), dict) and key != "swimmer":
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _coerce(name: str, hint: Any, value: Any) -> Any:
+    """Check ``value`` against a field's type and convert lists to tuples."""
+    origin = typing.get_origin(hint)
+    if dataclasses.is_dataclass(hint):
+        if not isinstance(value, Mapping):
+            raise ParameterError(f"{name} must be a table, got {value!r}")
+        return build(hint, value, name)  # type: ignore[arg-type]
+    if origin is tuple:
+        if not isinstance(value, Sequence) or isinstance(value, str):
+            raise ParameterError(f"{name} must be a list, got {value!r}")
+        (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
+        return tuple(_coerce(f"{name}[{i}]", item, v) for i, v in enumerate(value))
+    if origin in (Mapping, dict) or hint is Mapping:
+        if not isinstance(value, Mapping):
+            raise ParameterError(f"{name} must be a table, got {value!r}")
+        return dict(value)
+    expected = {bool: "true or false", int: "a whole number", float: "a number", str: "a string"}
+    if hint is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if hint in expected and type(value) is hint:
+        return value
+    if hint in expected:
+        raise ParameterError(f"{name} must be {expected[hint]}, got {value!r}")
+    if isinstance(hint, types.UnionType | type(None)):
+        return value
+    return value
+
+
+def build(cls: type[Any], values: Mapping[str, Any], prefix: str = "") -> Any:
+    """Build the dataclass ``cls`` from a (nested) mapping, refusing unknown keys."""
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        where = f"[{prefix}]" if prefix else "the top level"
+        allowed = ", ".join(sorted(known))
+        raise ParameterError(
+            f"unknown setting(s) {', '.join(unknown)} in {where}; allowed: {allowed}"
+        )
+    dotted = f"{prefix}." if prefix else ""
+    kwargs = {key: _coerce(f"{dotted}{key}", hints[key], value) for key, value in values.items()}
+    return cls(**kwargs)
+
+
+def load_config(
+    stage: str, path: str | os.PathLike[str] | None = None, overrides: Sequence[str] = ()
+) -> TrainConfig:
+    """Resolve a stage's configuration: stage defaults, then the file, then ``--set``s."""
+    if stage not in STAGES:
+        raise ParameterError(f"stage must be one of {', '.join(STAGES)}, got {stage!r}")
+    document: dict[str, Any] = {}
+    for key, value in STAGE_DEFAULTS[stage].items():
+        _set_dotted(document, key, value)
+    if path is not None:
+        file = Path(path)
+        try:
+            from_file = tomllib.loads(file.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ParameterError(f"config file {file} does not exist") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+            raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
+        if from_file.get("stage", stage) != stage:
+            raise ParameterError(f"{file} is a {from_file['stage']!r} config, not {stage!r}")
+        document = _merge(document, from_file)
+    for text in overrides:
+        _set_dotted(document, *parse_override(text))
+    if document.get("stage", stage) != stage:
+        raise ParameterError(f"stage cannot be overridden (the command's stage is {stage!r})")
+    return build(TrainConfig, document)  # type: ignore[no-any-return]
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def config_to_toml(config: TrainConfig) -> str:
+    """The resolved configuration as a TOML document (``load_config`` reads it back)."""
+    return tomli_w.dumps(_plain(dataclasses.asdict(config)))

@@ -1,0 +1,117 @@
+"""Deterministic evaluation of a trained actor at several target speeds (Figs. 5c/5d-8).
+
+Each episode starts from rest and runs the actor without exploration. Its summary drops
+the first ``transient`` seconds (the paper drops 50 s) and reports the limit cycle
+(:func:`kutta.sleigh.analyse`), the speed error against u_t and the heading error.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kutta.agents.checkpoint import load_checkpoint
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout
+from kutta.errors import ParameterError
+from kutta.fileio import save_npz, write_json, write_text
+from kutta.plotting.learning import EvaluationTrace
+from kutta.sleigh import analyse
+
+#: Seed of the evaluation episodes (no noise: it only seeds the environment's reset).
+EVALUATION_SEED = 12345
+
+
+@dataclass(frozen=True)
+class EvaluationReport:
+    """Traces and per-target metrics of one evaluation."""
+
+    traces: list[EvaluationTrace]
+    metrics: list[dict[str, float | None]]
+    transient: float
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-ready summary."""
+        return {"transient_seconds": self.transient, "targets": self.metrics}
+
+
+def trace_of(trajectory: Trajectory, u_target: float, theta_target: float) -> EvaluationTrace:
+    """The :class:`EvaluationTrace` of a rollout trajectory."""
+    infos = trajectory.infos
+    return EvaluationTrace(u_target, infos["time"], infos["u"], infos["omega"], infos["theta"],
+                           theta_target, trajectory.rewards, infos["torque"])  # fmt: skip
+
+
+def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float | None]:
+    """Limit cycle, speed and heading errors of ``trace`` after ``transient`` seconds."""
+    window = float(trace.times[-1] - transient)
+    cycle = analyse(trace.times, trace.u, trace.omega, window)
+    keep = trace.times >= transient
+    heading = np.abs(np.angle(np.exp(1j * (trace.theta_target - trace.theta[keep]))))
+    return {
+        "u_target": trace.u_target,
+        "mean_u": cycle.mean_u,
+        "relative_speed_error": (cycle.mean_u - trace.u_target) / trace.u_target
+        if trace.u_target > 0 else None,
+        "mean_abs_heading_error": float(np.mean(heading)),
+        "reward_per_step": float(np.mean(trace.rewards)),
+        "reward_per_step_after_transient": float(np.mean(trace.rewards[keep[1:]])),
+        "total_reward": float(np.sum(trace.rewards)),
+        "period": cycle.period,
+        "omega_amplitude": cycle.omega_amplitude,
+        "u_amplitude": cycle.u_amplitude,
+        "mean_abs_torque": float(np.mean(np.abs(trace.torque))),
+    }  # fmt: skip
+
+
+def evaluate_policy(
+    checkpoint: str | os.PathLike[str],
+    backend: str,
+    targets: list[float],
+    sleigh_params: str = "low-speed",
+    seconds: float = 100.0,
+    transient: float = 50.0,
+    theta_target: float = 0.0,
+) -> EvaluationReport:
+    """Run the checkpoint's actor deterministically from rest at each u_t in ``targets``."""
+    networks = load_checkpoint(checkpoint).networks
+    if "actor" not in networks:
+        raise ParameterError(f"{checkpoint} holds no actor")
+    kwargs: dict[str, Any] = {"episode_seconds": seconds}
+    if backend == "sleigh":
+        kwargs["params"] = sleigh_params
+    environment = EnvironmentSpec(backend, kwargs)
+    specs = [EpisodeSpec(EVALUATION_SEED, float(u), theta_target) for u in targets]
+    trajectories = rollout(networks["actor"], environment, specs)
+    traces = [trace_of(t, u, theta_target) for t, u in zip(trajectories, targets, strict=True)]
+    return EvaluationReport(traces, [trace_metrics(t, transient) for t in traces], transient)
+
+
+def write_evaluation(
+    report: EvaluationReport, out: str | os.PathLike[str], title: str = ""
+) -> None:
+    """Write ``evaluation.png``, ``metrics.json``, ``metrics.csv`` and ``traces.npz``."""
+    from kutta.plotting.common import save_png
+    from kutta.plotting.learning import policy_evaluation
+
+    directory = Path(out)
+    directory.mkdir(parents=True, exist_ok=True)
+    save_png(
+        policy_evaluation(report.traces, report.transient, title), directory / "evaluation.png"
+    )
+    write_json(directory / "metrics.json", report.summary())
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=list(report.metrics[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(report.metrics)
+    write_text(directory / "metrics.csv", text.getvalue())
+    arrays: dict[str, np.ndarray] = {}
+    for trace in report.traces:
+        for name in ("times", "u", "omega", "theta", "rewards", "torque"):
+            arrays[f"u{trace.u_target:g}.{name}"] = getattr(trace, name)
+    save_npz(directory / "traces.npz", **arrays)

@@ -1,0 +1,218 @@
+"""Rollouts of an actor on the swimming task: episode specifications in, trajectories out.
+
+The function :func:`rollout` is pure in the sense a process pool needs: it takes the
+actor as a state dict of numpy arrays (not a live module), the environment as a
+picklable :class:`EnvironmentSpec`, and a list of :class:`EpisodeSpec`, and returns one
+:class:`Trajectory` per spec, in order. Exploration noise comes from a generator seeded
+from each spec (:func:`kutta.agents.exploration.draw_noise`), so a trajectory does not
+depend on which other episodes run beside it.
+
+Sleigh episodes run together through one :class:`~kutta.envs.SleighVectorEnv` (one
+batched kernel call per step); other backends (``kutta/Swimmer-v0``) run one
+``gymnasium.make`` environment per episode, the same task code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
+from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
+from kutta.envs.vector import SleighVectorEnv
+from kutta.errors import ParameterError
+
+#: Backend names and their Gymnasium ids.
+BACKEND_IDS = {"sleigh": "kutta/Sleigh-v0", "swimmer": "kutta/Swimmer-v0"}
+#: Per-step info entries a trajectory keeps, each a (T + 1,) float64 array.
+KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error")
+
+
+@dataclass(frozen=True)
+class EnvironmentSpec:
+    """How to build the environment: a backend name and the environment's keyword arguments.
+
+    Attributes:
+        backend: ``"sleigh"`` or ``"swimmer"``.
+        kwargs: keyword arguments of the environment (``params``, ``dt``,
+            ``episode_seconds``, ``torque_limit``, ...).
+        batched: run sleigh episodes in one vector env (``False`` forces the per-episode
+            path that other backends use; the results agree).
+    """
+
+    backend: str = "sleigh"
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    batched: bool = True
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKEND_IDS:
+            raise ParameterError(
+                f"backend must be one of {', '.join(BACKEND_IDS)}, got {self.backend!r}"
+            )
+
+    @property
+    def torque_limit(self) -> float:
+        """``tau_m`` of the environment (4 unless its kwargs say otherwise)."""
+        return float(self.kwargs.get("torque_limit", 4.0))
+
+    @property
+    def steps(self) -> int:
+        """Control steps per episode."""
+        return round(
+            float(self.kwargs.get("episode_seconds", 100.0)) / float(self.kwargs.get("dt", 0.1))
+        )
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode to run.
+
+    Attributes:
+        seed: seeds the episode's exploration noise and the environment's reset.
+        u_target: target speed u_t [BL/s].
+        theta_target: target heading [rad].
+        initial_state: (u, omega, x, y, theta) to start from; rest at the origin if None.
+        exploration: the exploratory policy of this episode.
+    """
+
+    seed: int
+    u_target: float
+    theta_target: float = 0.0
+    initial_state: tuple[float, float, float, float, float] | None = None
+    exploration: ExplorationSettings = field(default_factory=lambda: ExplorationSettings("none"))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One episode of T steps.
+
+    Attributes:
+        observations: (T + 1, 4) float32 ``(u, omega, theta_e, u_t)``, first at reset.
+        actions: (T, 1) float64 raw actor-output actions applied (after exploration).
+        rewards: (T,) float64 eq. (13) rewards.
+        terminated: (T,) bool, a true terminal state (never for kutta's environments).
+        truncated: (T,) bool, the time limit (True at the last step only).
+        infos: each of :data:`KEPT_INFOS` as (T + 1,) float64, plus ``torque`` (T,) [-]
+            and ``time`` (T + 1,) [s].
+    """
+
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    infos: dict[str, np.ndarray]
+
+    @property
+    def total_reward(self) -> float:
+        """Sum of the rewards of the episode."""
+        return float(self.rewards.sum())
+
+
+def rollout(
+    actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
+) -> list[Trajectory]:
+    """Run ``episodes`` with the actor in the loop and return their trajectories in order."""
+    if not episodes:
+        return []
+    if environment.backend == "sleigh" and environment.batched:
+        return _rollout_sleigh_batch(actor, environment, episodes)
+    return [_rollout_single(actor, environment, spec) for spec in episodes]
+
+
+def _reset_options(episodes: Sequence[EpisodeSpec]) -> dict[str, Any]:
+    options: dict[str, Any] = {
+        "u_target": np.array([e.u_target for e in episodes], dtype=np.float64),
+        "theta_target": np.array([e.theta_target for e in episodes], dtype=np.float64),
+    }
+    states = [np.zeros(5) if e.initial_state is None else e.initial_state for e in episodes]
+    options["initial_state"] = np.array(states, dtype=np.float64)
+    return options
+
+
+class _Recorder:
+    """Collects the per-step arrays of B episodes running in lock step."""
+
+    def __init__(self, batch: int, steps: int, observation: np.ndarray, info: Mapping[str, Any]):
+        self.observations = np.zeros((steps + 1, batch, 4), dtype=np.float32)
+        self.actions = np.zeros((steps, batch))
+        self.rewards = np.zeros((steps, batch))
+        self.truncated = np.zeros((steps, batch), dtype=bool)
+        self.terminated = np.zeros((steps, batch), dtype=bool)
+        self.infos = {k: np.zeros((steps + 1, batch)) for k in (*KEPT_INFOS, "time")}
+        self.torque = np.zeros((steps, batch))
+        self.record(0, observation, info)
+
+    def record(self, row: int, observation: np.ndarray, info: Mapping[str, Any]) -> None:
+        self.observations[row] = observation
+        for key in self.infos:
+            self.infos[key][row] = info[key]
+
+    def trajectories(self) -> list[Trajectory]:
+        return [
+            Trajectory(
+                observations=self.observations[:, b].copy(),
+                actions=self.actions[:, b, None].copy(),
+                rewards=self.rewards[:, b].copy(),
+                terminated=self.terminated[:, b].copy(),
+                truncated=self.truncated[:, b].copy(),
+                infos={
+                    **{k: v[:, b].copy() for k, v in self.infos.items()},
+                    "torque": self.torque[:, b].copy(),
+                },
+            )
+            for b in range(self.actions.shape[1])
+        ]
+
+
+def _rollout_sleigh_batch(
+    actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
+) -> list[Trajectory]:
+    batch, steps, limit = len(episodes), environment.steps, environment.torque_limit
+    env = SleighVectorEnv(batch, **dict(environment.kwargs))
+    layers = flatten(actor)
+    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes))
+    noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
+    replace = np.stack([n.replace for n in noises], axis=1)
+    replacement = np.stack([n.replacement for n in noises], axis=1)
+    additive = np.stack([n.additive for n in noises], axis=1)
+    recorder = _Recorder(batch, steps, observation, info)
+    for t in range(steps):
+        greedy = numpy_forward(layers, observation.astype(np.float64))[:, 0]
+        raw = explore(greedy, replace[t], replacement[t], additive[t])
+        observation, reward, terminated, truncated, info = env.step(
+            raw_to_env_action(raw, limit)[:, None]
+        )
+        recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
+        recorder.terminated[t], recorder.truncated[t] = terminated, truncated
+        recorder.record(t + 1, observation, info)
+    env.close()
+    return recorder.trajectories()
+
+
+def _rollout_single(
+    actor: StateDict, environment: EnvironmentSpec, spec: EpisodeSpec
+) -> Trajectory:
+    steps, limit = environment.steps, environment.torque_limit
+    env = gymnasium.make(BACKEND_IDS[environment.backend], **dict(environment.kwargs))
+    layers = flatten(actor)
+    options = {key: value[0] for key, value in _reset_options([spec]).items()}
+    observation, info = env.reset(seed=spec.seed, options=options)
+    noise = draw_noise(spec.exploration, spec.seed, steps)
+    recorder = _Recorder(1, steps, observation[None], info)
+    for t in range(steps):
+        greedy = numpy_forward(layers, observation[None].astype(np.float64))[:, 0]
+        raw = explore(greedy, noise.replace[t : t + 1], noise.replacement[t : t + 1],
+                      noise.additive[t : t + 1])  # fmt: skip
+        observation, reward, terminated, truncated, info = env.step(raw_to_env_action(raw, limit))
+        recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
+        recorder.terminated[t], recorder.truncated[t] = terminated, truncated
+        recorder.record(t + 1, observation[None], info)
+        if (terminated or truncated) and t + 1 < steps:
+            raise ParameterError(f"episode ended after {t + 1} of {steps} steps")
+    env.close()
+    return recorder.trajectories()[0]

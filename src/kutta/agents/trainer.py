@@ -1,0 +1,361 @@
+"""The training loop of every stage: pre-training, the paper's DPG, transfer, baselines.
+
+A DPG iteration (section "Deterministic policy gradient ..."):
+
+1. draw the m target speeds from the curriculum's range and m episode seeds;
+2. run the m trajectories with the exploratory policy -- one batched rollout on the
+   sleigh -- and append their transitions to the buffer;
+3. perform n DPG updates (:func:`kutta.agents.dpg.update`), alpha = 0 while frozen;
+4. record the metrics, keep the best actor (highest epoch reward: the mean over the m
+   trajectories of their summed reward), log, checkpoint every K iterations.
+
+The swimmer stages are the same loop with ``environment.backend = "swimmer"``. Every
+random draw comes from one numpy generator seeded by ``config.seed`` (its state is in
+every checkpoint), so a resumed run reproduces the uninterrupted one.
+
+A run directory holds ``config.toml``, ``metrics.csv``, ``tensorboard/``,
+``checkpoints/`` (``iteration-NNNNNN``, ``latest.json``, ``best``, ``final``) and, when
+it pre-trains, ``pretrain.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from kutta.agents.buffer import ReplayBuffer
+from kutta.agents.checkpoint import (
+    Checkpoint,
+    load_checkpoint,
+    remove_checkpoint,
+    restore_torch_rng,
+    save_checkpoint,
+    torch_rng_state,
+)  # fmt: skip
+from kutta.agents.config import TrainConfig, config_to_toml, load_config
+from kutta.agents.dpg import Learner, update
+from kutta.agents.evaluation import EVALUATION_SEED
+from kutta.agents.networks import Actor, Critic
+from kutta.agents.pretrain import PretrainResult, pretrain
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout
+from kutta.errors import ParameterError
+from kutta.fileio import write_json, write_text
+
+#: Columns of ``metrics.csv`` before the evaluation columns; the last two are wall times.
+METRIC_COLUMNS = ("iteration", "u_target_low", "u_target_high", "alpha", "episode_reward",
+                  "critic_loss", "actor_loss", "mean_speed_error", "mean_heading_error",
+                  "buffer_size")  # fmt: skip
+TIME_COLUMNS = ("iteration_seconds", "elapsed_seconds")
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """Where a run ended: its directory, iterations done, best epoch reward and iteration."""
+
+    run_dir: Path
+    iterations: int
+    best_reward: float
+    best_iteration: int
+    pretrain: dict[str, Any] | None
+
+
+def evaluation_column(u_target: float) -> str:
+    """Name of the metrics column of the deterministic reward at ``u_target``."""
+    return f"eval_reward_u{u_target:g}"
+
+
+def initial_networks(config: TrainConfig, rng: np.random.Generator) -> tuple[Actor, Critic]:
+    """Glorot-initialised actor and critic, drawn from ``rng`` (actor first)."""
+    torch.manual_seed(config.seed)
+    actor, critic = Actor(), Critic()
+    actor.initialise(rng)
+    critic.initialise(rng)
+    return actor, critic
+
+
+def _pretrain_stage(
+    config: TrainConfig, learner: Learner, rng: np.random.Generator
+) -> PretrainResult:
+    environment = config.environment
+    if environment.backend != "sleigh":
+        raise ParameterError(
+            'pre-training runs on the surrogate: environment.backend must be "sleigh"'
+        )
+    return pretrain(learner.actor, environment.spec(), config.pretrain, rng)
+
+
+def _load_init(config: TrainConfig, learner: Learner) -> None:
+    source = load_checkpoint(config.init.checkpoint)
+    learner.actor.network.load_numpy_state(source.networks["actor"])
+    if config.init.load_critic:
+        if "critic" not in source.networks:
+            raise ParameterError(f"{config.init.checkpoint} holds no critic (init.load_critic)")
+        learner.critic.network.load_numpy_state(source.networks["critic"])
+
+
+def episode_metrics(trajectories: list[Trajectory]) -> dict[str, float]:
+    """Epoch reward (mean total reward), mean |u - u_t| and mean |theta_e| over the steps."""
+    speed = [np.abs(t.infos["u"][1:] - t.observations[1:, 3]) for t in trajectories]
+    heading = [np.abs(t.infos["theta_error"][1:]) for t in trajectories]
+    return {
+        "episode_reward": float(np.mean([t.total_reward for t in trajectories])),
+        "mean_speed_error": float(np.mean(np.concatenate(speed))),
+        "mean_heading_error": float(np.mean(np.concatenate(heading))),
+    }
+
+
+def add_to_buffer(buffer: ReplayBuffer, trajectories: list[Trajectory]) -> None:
+    """Append every transition of ``trajectories`` (truncation is not termination)."""
+    for t in trajectories:
+        buffer.add(t.observations[:-1], t.actions, t.rewards, t.observations[1:], t.terminated)
+
+
+def metrics_csv(rows: list[dict[str, Any]], columns: list[str]) -> str:
+    """The metrics rows as CSV text (missing entries blank; floats as repr)."""
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+    return text.getvalue()
+
+
+class _Run:
+    """The mutable state of one DPG run (what a checkpoint holds)."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path) -> None:
+        self.config, self.run_dir = config, run_dir
+        seeds = np.random.SeedSequence(config.seed).spawn(3)
+        init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
+        self.rng = np.random.default_rng(seeds[2])
+        actor, critic = initial_networks(config, init_rng)
+        self.learner = Learner.create(actor, critic, config.dpg.adam)
+        self.buffer = ReplayBuffer(config.buffer_capacity)
+        self.iteration = 0
+        self.rows: list[dict[str, Any]] = []
+        self.best_reward, self.best_iteration = -float("inf"), -1
+        self.best: dict[str, dict[str, np.ndarray]] = {}
+        self.elapsed = 0.0
+        self.pretrain_report: dict[str, Any] | None = None
+        if config.init.actor == "pretrain":
+            result = _pretrain_stage(config, self.learner, pretrain_rng)
+            self.pretrain_report = result.as_dict()
+            self.learner.actor.adam = type(self.learner.actor.adam).zeros(
+                self.learner.actor.adam.first_moment.size
+            )  # the DPG stage starts a fresh optimiser, as a new Keras compile would
+        elif config.init.actor == "checkpoint":
+            _load_init(config, self.learner)
+
+    @property
+    def checkpoint_dir(self) -> Path:
+        return self.run_dir / "checkpoints"
+
+    def to_checkpoint(self, full: bool = True) -> Checkpoint:
+        networks = {"actor": self.learner.actor.network.numpy_state(),
+                    "critic": self.learner.critic.network.numpy_state()}  # fmt: skip
+        networks.update({f"best_{role}": net for role, net in self.best.items()} if full else {})
+        state = {"stage": self.config.stage, "iteration": self.iteration,
+                 "best_reward": self.best_reward, "best_iteration": self.best_iteration,
+                 "elapsed_seconds": self.elapsed, "pretrain": self.pretrain_report}  # fmt: skip
+        if not full:
+            return Checkpoint(networks, state)
+        state.update(rng=self.rng.bit_generator.state, metrics=self.rows)
+        optimizers = {"actor": self.learner.actor.adam, "critic": self.learner.critic.adam}
+        return Checkpoint(networks, state, optimizers, self.buffer, torch_rng_state())
+
+    def restore(self, checkpoint: Checkpoint) -> None:
+        state = checkpoint.state
+        self.learner.actor.network.load_numpy_state(checkpoint.networks["actor"])
+        self.learner.critic.network.load_numpy_state(checkpoint.networks["critic"])
+        self.learner.actor.adam = checkpoint.optimizers["actor"]
+        self.learner.critic.adam = checkpoint.optimizers["critic"]
+        if checkpoint.buffer is None:
+            raise ParameterError("the checkpoint to resume from has no replay buffer")
+        self.buffer = checkpoint.buffer
+        self.best = {role[5:]: net for role, net in checkpoint.networks.items()
+                     if role.startswith("best_")}  # fmt: skip
+        self.rng.bit_generator.state = state["rng"]
+        if checkpoint.torch_rng is not None:
+            restore_torch_rng(checkpoint.torch_rng)
+        self.iteration, self.rows = int(state["iteration"]), list(state["metrics"])
+        self.best_reward, self.best_iteration = (
+            float(state["best_reward"]),
+            int(state["best_iteration"]),
+        )
+        self.elapsed, self.pretrain_report = float(state["elapsed_seconds"]), state["pretrain"]
+
+    def save(self) -> None:
+        name = f"iteration-{self.iteration:06d}"
+        save_checkpoint(self.checkpoint_dir / name, self.to_checkpoint())
+        write_json(
+            self.checkpoint_dir / "latest.json", {"checkpoint": name, "iteration": self.iteration}
+        )
+        kept = sorted(p for p in self.checkpoint_dir.glob("iteration-*") if p.is_dir())
+        for old in kept[: -self.config.keep_checkpoints]:
+            remove_checkpoint(old)
+        if self.best:
+            best = Checkpoint({role: net for role, net in self.best.items()},
+                              {"iteration": self.best_iteration, "best_reward": self.best_reward,
+                               "stage": self.config.stage})  # fmt: skip
+            save_checkpoint(self.checkpoint_dir / "best", best)
+
+    def columns(self) -> list[str]:
+        evaluations = [evaluation_column(u) for u in self.config.evaluation_targets]
+        return [
+            *METRIC_COLUMNS,
+            *(evaluations if self.config.evaluate_every else []),
+            *TIME_COLUMNS,
+        ]
+
+
+def _iteration(run: _Run) -> dict[str, Any]:
+    """One DPG iteration; returns its metrics row (without wall times)."""
+    config, it = run.config, run.iteration
+    low, high = config.curriculum.target_range(it)
+    alpha = config.curriculum.alpha(it, config.dpg.alpha)
+    m = config.trajectories_per_iteration
+    u_targets = run.rng.uniform(low, high, size=m)
+    seeds = run.rng.integers(0, 2**63 - 1, size=m)
+    specs = [EpisodeSpec(seed=int(s), u_target=float(u), exploration=config.exploration)
+             for s, u in zip(seeds, u_targets, strict=True)]  # fmt: skip
+    acting = {
+        "actor": run.learner.actor.network.numpy_state(),
+        "critic": run.learner.critic.network.numpy_state(),
+    }  # the policy of this epoch
+    trajectories = rollout(acting["actor"], config.environment.spec(), specs)
+    add_to_buffer(run.buffer, trajectories)
+    results = [update(run.learner, run.buffer, run.rng, config.dpg, alpha)
+               for _ in range(config.updates_per_iteration)]  # fmt: skip
+    row: dict[str, Any] = {"iteration": it, "u_target_low": low, "u_target_high": high,
+                           "alpha": alpha, **episode_metrics(trajectories),
+                           "critic_loss": float(np.mean([r.critic_loss for r in results])),
+                           "actor_loss": float(np.mean([r.actor_loss for r in results])),
+                           "buffer_size": len(run.buffer)}  # fmt: skip
+    if config.evaluate_every and (it % config.evaluate_every == 0 or it == config.iterations - 1):
+        evaluation = [
+            EpisodeSpec(seed=EVALUATION_SEED, u_target=u) for u in config.evaluation_targets
+        ]
+        done = rollout(
+            run.learner.actor.network.numpy_state(), config.environment.spec(), evaluation
+        )
+        for u, trajectory in zip(config.evaluation_targets, done, strict=True):
+            row[evaluation_column(u)] = trajectory.total_reward
+    if row["episode_reward"] > run.best_reward:
+        run.best_reward, run.best_iteration = row["episode_reward"], it
+        run.best = acting
+    return row
+
+
+def _check_resumable(config: TrainConfig, run_dir: Path) -> None:
+    saved = run_dir / "config.toml"
+    if not saved.is_file():
+        raise ParameterError(f"cannot resume: {saved} does not exist")
+    previous = load_config(config.stage, saved)
+    ignored = {"progress_bar", "tensorboard", "iterations"}
+    differing = [
+        key
+        for key in config.__dataclass_fields__
+        if key not in ignored and getattr(previous, key) != getattr(config, key)
+    ]
+    if differing:
+        raise ParameterError(
+            f"cannot resume {run_dir}: the configuration differs from its config.toml in "
+            f"{', '.join(differing)}"
+        )
+
+
+def _latest_checkpoint(run_dir: Path) -> Path | None:
+    pointer = run_dir / "checkpoints" / "latest.json"
+    if not pointer.is_file():
+        return None
+    name = str(json.loads(pointer.read_text(encoding="utf-8"))["checkpoint"])
+    return run_dir / "checkpoints" / name
+
+
+def train(config: TrainConfig, run_dir: str | Path, resume: bool = False) -> TrainResult:
+    """Run the stage ``config.stage`` into ``run_dir``; with ``resume``, continue it.
+
+    Raises:
+        ParameterError: if ``run_dir`` already holds a run and ``resume`` is False, or the
+            configuration of a resumed run differs from the one it started with.
+    """
+    torch.set_num_threads(1)  # tiny networks: threads cost more than they give
+    run_dir = Path(run_dir)
+    latest = _latest_checkpoint(run_dir)
+    if resume:
+        _check_resumable(config, run_dir)
+    elif latest is not None or (run_dir / "metrics.csv").exists():
+        raise ParameterError(f"{run_dir} already holds a run: pass --resume or another --out")
+    write_text(run_dir / "config.toml", config_to_toml(config))
+    if config.stage == "pretrain":
+        return _train_pretrain(config, run_dir)
+    run = _Run(config, run_dir)
+    if resume and latest is not None:
+        run.restore(load_checkpoint(latest))
+    if run.pretrain_report is not None:
+        write_json(run_dir / "pretrain.json", run.pretrain_report)
+    _loop(run, resume)
+    return TrainResult(
+        run_dir, run.iteration, run.best_reward, run.best_iteration, run.pretrain_report
+    )
+
+
+def _train_pretrain(config: TrainConfig, run_dir: Path) -> TrainResult:
+    seeds = np.random.SeedSequence(config.seed).spawn(3)
+    init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
+    actor, critic = initial_networks(config, init_rng)
+    learner = Learner.create(actor, critic, config.pretrain.adam)
+    result = _pretrain_stage(config, learner, pretrain_rng)
+    report = result.as_dict()
+    write_json(run_dir / "pretrain.json", report)
+    networks = {"actor": actor.numpy_state(), "critic": critic.numpy_state()}
+    state = {"stage": config.stage, "iteration": 0, "pretrain": report}
+    for name in ("final", "best"):
+        save_checkpoint(run_dir / "checkpoints" / name, Checkpoint(networks, state))
+    return TrainResult(run_dir, 0, float("nan"), 0, report)
+
+
+def _loop(run: _Run, resume: bool) -> None:
+    """Iterate to ``config.iterations``, logging and checkpointing as configured."""
+    config = run.config
+    writer = None
+    if config.tensorboard:
+        from torch.utils.tensorboard import SummaryWriter  # slow import: only when used
+
+        writer = SummaryWriter(str(run.run_dir / "tensorboard"),
+                               purge_step=run.iteration if resume else None)  # fmt: skip
+    bar = tqdm(total=config.iterations, initial=run.iteration, desc=config.stage,
+               disable=not config.progress_bar, unit="it", dynamic_ncols=True)  # fmt: skip
+    try:
+        while run.iteration < config.iterations:
+            started = time.perf_counter()
+            row = _iteration(run)
+            seconds = time.perf_counter() - started
+            run.elapsed += seconds
+            row.update(iteration_seconds=seconds, elapsed_seconds=run.elapsed)
+            run.rows.append(row)
+            run.iteration += 1
+            write_text(run.run_dir / "metrics.csv", metrics_csv(run.rows, run.columns()))
+            if writer is not None:
+                for key, value in row.items():
+                    if key != "iteration":
+                        writer.add_scalar(key, value, row["iteration"])
+            bar.set_postfix(reward=f"{row['episode_reward']:.1f}", best=f"{run.best_reward:.1f}")
+            bar.update(1)
+            if run.iteration % config.checkpoint_every == 0 or run.iteration == config.iterations:
+                run.save()
+        run.save()
+        save_checkpoint(run.checkpoint_dir / "final", run.to_checkpoint(full=False))
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()

@@ -1,0 +1,112 @@
+"""``kutta train`` and ``kutta evaluate``: the curriculum's stages and their figures."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from kutta import checks
+from kutta.cli.app import app, print_json, reports_errors
+from kutta.errors import ParameterError
+
+_STAGE_HELP = ("Stage: pretrain, surrogate-dpg, surrogate-dpg-random-init, transfer or "
+               "direct-swimmer.")  # fmt: skip
+
+
+@app.command()
+@reports_errors
+def train(
+    stage: Annotated[str, typer.Argument(help=_STAGE_HELP)],
+    out: Annotated[Path, typer.Option(help="Run directory (config, metrics, checkpoints).")],
+    config: Annotated[
+        Path | None, typer.Option(help="TOML config [default: the stage's paper settings].")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Override a setting, key=value (dotted keys, TOML values)."),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option(help="Continue the run in --out from its checkpoint.")
+    ] = False,
+    seed: Annotated[
+        int | None, typer.Option(help="Seed of the run (same as --set seed=N).")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Train one stage of the curriculum (pre-training, DPG, transfer, baselines)."""
+    from kutta.agents.config import load_config
+    from kutta.agents.trainer import train as run_training
+
+    overrides = list(set_ or [])
+    if seed is not None:
+        overrides.append(f"seed={seed}")
+    if not progress:
+        overrides.append("progress_bar=false")
+    if resume and config is None and (out / "config.toml").is_file():
+        config = out / "config.toml"
+    resolved = load_config(stage, config, overrides)
+    result = run_training(resolved, out, resume=resume)
+    print_json({"run_dir": str(result.run_dir), "iterations": result.iterations,
+                "best_reward": result.best_reward if result.iterations else None,
+                "best_iteration": result.best_iteration, "pretrain": result.pretrain})  # fmt: skip
+
+
+@app.command()
+@reports_errors
+def evaluate(
+    checkpoint: Annotated[
+        Path, typer.Argument(help="Checkpoint directory (e.g. RUN/checkpoints/best).")
+    ],
+    out: Annotated[Path, typer.Option(help="Directory for the figures and metrics.")],
+    backend: Annotated[str, typer.Option(help="sleigh or swimmer.")] = "sleigh",
+    u_target: Annotated[
+        list[float] | None, typer.Option("--u-target", help="Target speed; repeat for several.")
+    ] = None,
+    sleigh_params: Annotated[str, typer.Option(help="Sleigh preset or .toml file.")] = "low-speed",
+    seconds: Annotated[float, typer.Option(help="Episode length [s].")] = 100.0,
+    transient: Annotated[
+        float, typer.Option(help="Seconds dropped before the limit cycle.")
+    ] = 50.0,
+    theta_target: Annotated[float, typer.Option(help="Target heading [deg].")] = 0.0,
+) -> None:
+    """Run the deterministic policy from rest; write Fig. 5c/5d, 6, 7 style plots and metrics."""
+    from kutta.agents.evaluation import evaluate_policy, write_evaluation
+
+    targets = u_target if u_target else [0.8, 1.5, 2.5]
+    seconds = checks.positive("--seconds", seconds)
+    if not 0.0 <= transient < seconds:
+        raise ParameterError(f"--transient must lie in [0, {seconds}), got {transient!r}")
+    report = evaluate_policy(checkpoint, backend, targets, sleigh_params, seconds, transient,
+                             float(np.radians(theta_target)))  # fmt: skip
+    write_evaluation(report, out, title=f"{checkpoint} on {backend}")
+    print_json(report.summary())
+
+
+@app.command("plot-runs")
+@reports_errors
+def plot_runs(
+    runs: Annotated[list[Path], typer.Argument(help="Run directories (with metrics.csv).")],
+    out: Annotated[Path, typer.Option(help="PNG file to write.")],
+    column: Annotated[str, typer.Option(help="metrics.csv column to plot.")] = "episode_reward",
+) -> None:
+    """Plot one metrics column of several runs against iteration (Fig. 5a/5b style)."""
+    from kutta.plotting.common import save_png
+    from kutta.plotting.learning import learning_curves
+
+    curves: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for run in runs:
+        path = run / "metrics.csv"
+        if not path.is_file():
+            raise ParameterError(f"{path} does not exist")
+        with path.open(encoding="utf-8") as handle:
+            rows = [r for r in csv.DictReader(handle) if r.get(column)]
+        if rows and column not in rows[0]:
+            raise ParameterError(f"{path} has no column {column!r}")
+        curves[run.name] = (np.array([int(r["iteration"]) for r in rows]),
+                            np.array([float(r[column]) for r in rows]))  # fmt: skip
+    save_png(learning_curves(curves, ylabel=column), out)
+    print_json({"figure": str(out), "runs": [str(r) for r in runs]})

@@ -1,0 +1,70 @@
+"""Actor and critic: shapes, attenuation, and the numpy forward used by the rollouts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from kutta.agents.networks import (
+    TORQUE_LIMIT,
+    Actor,
+    Critic,
+    attenuate,
+    numpy_forward,
+    raw_to_env_action,
+    torque_to_raw,
+)
+from kutta.errors import ParameterError
+
+#: float64 forward passes agree to round-off.
+FORWARD_TOLERANCE = 1e-12
+
+
+def test_shapes_and_parameter_count() -> None:
+    actor, critic = Actor(), Critic()
+    assert actor(torch.zeros(7, 4, dtype=torch.float64)).shape == (7, 1)
+    assert critic.value(torch.zeros(7, 4, dtype=torch.float64),
+                        torch.zeros(7, 1, dtype=torch.float64)).shape == (7, 1)  # fmt: skip
+    # 5 hidden layers of 40: (4+1)*40 + 4*(41*40) + 41 parameters for the actor.
+    assert actor.flat_parameters().size == 5 * 40 + 4 * 41 * 40 + 41
+    assert critic.flat_parameters().size == 6 * 40 + 4 * 41 * 40 + 41
+
+
+def test_attenuation_bounds_and_inverse() -> None:
+    raw = np.array([-100.0, -4.0, -0.1, 0.0, 0.1, 4.0, 100.0])
+    torque = attenuate(raw)
+    assert np.all(np.abs(torque) <= TORQUE_LIMIT)  # tanh rounds to 1 far out
+    np.testing.assert_allclose(torque[[2, 4]], [-0.1, 0.1], atol=1e-4)  # tanh x ~ x near 0
+    np.testing.assert_allclose(raw_to_env_action(raw) * TORQUE_LIMIT, torque)
+    np.testing.assert_allclose(torque_to_raw(torque[1:-1]), raw[1:-1], rtol=1e-12)
+    with pytest.raises(ParameterError, match="strictly inside"):
+        torque_to_raw(np.array([4.0]))
+
+
+def test_numpy_forward_matches_torch() -> None:
+    rng = np.random.default_rng(3)
+    critic = Critic()
+    critic.initialise(rng)
+    inputs = rng.normal(size=(9, 5))
+    with torch.no_grad():
+        expected = critic(torch.from_numpy(inputs)).numpy()
+    np.testing.assert_allclose(numpy_forward(critic.numpy_state(), inputs), expected,
+                               atol=FORWARD_TOLERANCE)  # fmt: skip
+
+
+def test_initialise_is_seeded_and_glorot() -> None:
+    first, second = Actor(), Actor()
+    first.initialise(np.random.default_rng(1))
+    second.initialise(np.random.default_rng(1))
+    np.testing.assert_array_equal(first.flat_parameters(), second.flat_parameters())
+    weight = first.numpy_state()["layers.2.weight"]
+    assert np.max(np.abs(weight)) <= np.sqrt(6.0 / 80.0)
+    assert np.all(first.numpy_state()["layers.0.bias"] == 0.0)
+
+
+def test_load_numpy_state_refuses_wrong_shapes() -> None:
+    state = Actor().numpy_state()
+    state["layers.0.weight"] = np.zeros((40, 5))
+    with pytest.raises(ParameterError, match=r"layers\.0\.weight"):
+        Actor().load_numpy_state(state)
