@@ -64,3 +64,22 @@ def test_ray_retries_a_dead_worker(cluster: object, tmp_path: Path) -> None:
 def test_ray_reports_an_item_that_keeps_failing(cluster: object) -> None:
     with pytest.raises(WorkerError, match=r"item 1 failed .*residual 1e-3"):
         cluster.map(fail_in_simulation, [0, 1, 2])  # type: ignore[attr-defined]
+
+
+def test_ray_rollouts_match_in_process_bit_for_bit(cluster: object) -> None:
+    from kutta.agents.exploration import ExplorationSettings
+    from kutta.agents.networks import Actor
+    from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec
+    from kutta.parallel.rollouts import rollout_episodes
+
+    actor = Actor()
+    actor.initialise(np.random.default_rng(1))
+    weights = actor.numpy_state()
+    environment = EnvironmentSpec("sleigh", {"episode_seconds": 5.0})
+    exploration = ExplorationSettings("epsilon-greedy", 0.2, 3.0)
+    episodes = [EpisodeSpec(seed=i, u_target=1.0, exploration=exploration) for i in range(12)]
+    local = rollout_episodes(weights, environment, episodes)
+    remote = rollout_episodes(weights, environment, episodes, cluster)  # type: ignore[arg-type]
+    for a, b in zip(local, remote, strict=True):
+        np.testing.assert_array_equal(a.observations, b.observations)
+        np.testing.assert_array_equal(a.actions, b.actions)
