@@ -23,9 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes
 from kutta.parallel import Executor, InProcessExecutor, ProcessPoolExecutor, make_executor
-from kutta.parallel.rollouts import rollout_episodes
 
 SPEED_UP_BAR = 1.7
 RAY_OVERHEAD_BAR = 0.15

@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 
 from kutta.agents.checkpoint import load_checkpoint
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
 from kutta.fileio import save_npz, write_json, write_text
+from kutta.parallel.executors import Executor
 from kutta.plotting.learning import EvaluationTrace
 from kutta.sleigh import analyse
 
@@ -77,8 +78,12 @@ def evaluate_policy(
     seconds: float = 100.0,
     transient: float = 50.0,
     theta_target: float = 0.0,
+    executor: Executor | None = None,
 ) -> EvaluationReport:
-    """Run the checkpoint's actor deterministically from rest at each u_t in ``targets``."""
+    """Run the checkpoint's actor deterministically from rest at each u_t in ``targets``.
+
+    ``executor`` runs the episodes (in-process when omitted; the results do not depend on it).
+    """
     networks = load_checkpoint(checkpoint).networks
     if "actor" not in networks:
         raise ParameterError(f"{checkpoint} holds no actor")
@@ -87,7 +92,7 @@ def evaluate_policy(
         kwargs["params"] = sleigh_params
     environment = EnvironmentSpec(backend, kwargs)
     specs = [EpisodeSpec(EVALUATION_SEED, float(u), theta_target) for u in targets]
-    trajectories = rollout(networks["actor"], environment, specs)
+    trajectories = rollout_episodes(networks["actor"], environment, specs, executor)
     traces = [trace_of(t, u, theta_target) for t, u in zip(trajectories, targets, strict=True)]
     return EvaluationReport(traces, [trace_metrics(t, transient) for t in traces], transient)
 

@@ -10,6 +10,12 @@ depend on which other episodes run beside it.
 Sleigh episodes run together through one :class:`~kutta.envs.SleighVectorEnv` (one
 batched kernel call per step); other backends (``kutta/Swimmer-v0``) run one
 ``gymnasium.make`` environment per episode, the same task code.
+
+:func:`rollout_episodes` is the rollout layer everything else calls: it cuts the
+episodes into chunks whose size does not depend on the executor or its worker count
+(10 sleigh episodes as one batched vector environment; one swimmer episode per chunk),
+so the same episode specifications give the same trajectories, bit for bit, in-process,
+on a process pool of any size, or on Ray (:mod:`kutta.parallel`).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
 from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
 from kutta.envs.vector import SleighVectorEnv
 from kutta.errors import ParameterError
+from kutta.parallel.executors import Executor, InProcessExecutor
 
 #: Backend names and their Gymnasium ids.
 BACKEND_IDS = {"sleigh": "kutta/Sleigh-v0", "swimmer": "kutta/Swimmer-v0"}
@@ -216,3 +223,50 @@ def _rollout_single(
             raise ParameterError(f"episode ended after {t + 1} of {steps} steps")
     env.close()
     return recorder.trajectories()[0]
+
+
+#: Sleigh episodes per chunk: one batched vector environment of this many sleighs.
+SLEIGH_CHUNK = 10
+
+
+@dataclass(frozen=True)
+class RolloutJob:
+    """One chunk of episodes for one worker (picklable)."""
+
+    actor: StateDict
+    environment: EnvironmentSpec
+    episodes: tuple[EpisodeSpec, ...]
+
+
+def run_job(job: RolloutJob) -> list[Trajectory]:
+    """Run one chunk (the function workers execute)."""
+    return rollout(job.actor, job.environment, job.episodes)
+
+
+def chunk_size(environment: EnvironmentSpec) -> int:
+    """Episodes per chunk for this environment."""
+    return SLEIGH_CHUNK if environment.backend == "sleigh" and environment.batched else 1
+
+
+def rollout_episodes(
+    actor: StateDict,
+    environment: EnvironmentSpec,
+    episodes: Sequence[EpisodeSpec],
+    executor: Executor | None = None,
+) -> list[Trajectory]:
+    """Trajectories of ``episodes`` in their order, computed by ``executor``.
+
+    Args:
+        actor: the actor's weights (state dict of numpy arrays).
+        environment: backend and environment settings.
+        episodes: what to run; each carries its own seed and exploration.
+        executor: in-process when omitted.
+    """
+    size = chunk_size(environment)
+    jobs = [
+        RolloutJob(actor, environment, tuple(episodes[start : start + size]))
+        for start in range(0, len(episodes), size)
+    ]
+    # One chunk gains nothing from workers (and gives the same result here).
+    runner = executor if executor is not None and len(jobs) > 1 else InProcessExecutor()
+    return [trajectory for chunk in runner.map(run_job, jobs) for trajectory in chunk]

@@ -46,9 +46,10 @@ from kutta.agents.dpg import Learner, update
 from kutta.agents.evaluation import EVALUATION_SEED
 from kutta.agents.networks import Actor, Critic
 from kutta.agents.pretrain import PretrainResult, pretrain
-from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
 from kutta.fileio import write_json, write_text
+from kutta.parallel.executors import Executor
 
 #: Columns of ``metrics.csv`` before the evaluation columns; the last two are wall times.
 METRIC_COLUMNS = ("iteration", "u_target_low", "u_target_high", "alpha", "episode_reward",
@@ -132,8 +133,9 @@ def metrics_csv(rows: list[dict[str, Any]], columns: list[str]) -> str:
 class _Run:
     """The mutable state of one DPG run (what a checkpoint holds)."""
 
-    def __init__(self, config: TrainConfig, run_dir: Path) -> None:
+    def __init__(self, config: TrainConfig, run_dir: Path, executor: Executor | None) -> None:
         self.config, self.run_dir = config, run_dir
+        self.executor = executor  # not part of a checkpoint: results do not depend on it
         seeds = np.random.SeedSequence(config.seed).spawn(3)
         init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
         self.rng = np.random.default_rng(seeds[2])
@@ -231,7 +233,8 @@ def _iteration(run: _Run) -> dict[str, Any]:
         "actor": run.learner.actor.network.numpy_state(),
         "critic": run.learner.critic.network.numpy_state(),
     }  # the policy of this epoch
-    trajectories = rollout(acting["actor"], config.environment.spec(), specs)
+    trajectories = rollout_episodes(acting["actor"], config.environment.spec(), specs,
+                                    run.executor)  # fmt: skip
     add_to_buffer(run.buffer, trajectories)
     results = [update(run.learner, run.buffer, run.rng, config.dpg, alpha)
                for _ in range(config.updates_per_iteration)]  # fmt: skip
@@ -244,9 +247,8 @@ def _iteration(run: _Run) -> dict[str, Any]:
         evaluation = [
             EpisodeSpec(seed=EVALUATION_SEED, u_target=u) for u in config.evaluation_targets
         ]
-        done = rollout(
-            run.learner.actor.network.numpy_state(), config.environment.spec(), evaluation
-        )
+        done = rollout_episodes(run.learner.actor.network.numpy_state(),
+                                config.environment.spec(), evaluation, run.executor)  # fmt: skip
         for u, trajectory in zip(config.evaluation_targets, done, strict=True):
             row[evaluation_column(u)] = trajectory.total_reward
     if row["episode_reward"] > run.best_reward:
@@ -281,8 +283,16 @@ def _latest_checkpoint(run_dir: Path) -> Path | None:
     return run_dir / "checkpoints" / name
 
 
-def train(config: TrainConfig, run_dir: str | Path, resume: bool = False) -> TrainResult:
+def train(
+    config: TrainConfig,
+    run_dir: str | Path,
+    resume: bool = False,
+    executor: Executor | None = None,
+) -> TrainResult:
     """Run the stage ``config.stage`` into ``run_dir``; with ``resume``, continue it.
+
+    ``executor`` runs the iterations' rollouts (in-process when omitted); the results do
+    not depend on it (the rollout layer's chunks are fixed).
 
     Raises:
         ParameterError: if ``run_dir`` already holds a run and ``resume`` is False, or the
@@ -298,7 +308,7 @@ def train(config: TrainConfig, run_dir: str | Path, resume: bool = False) -> Tra
     write_text(run_dir / "config.toml", config_to_toml(config))
     if config.stage == "pretrain":
         return _train_pretrain(config, run_dir)
-    run = _Run(config, run_dir)
+    run = _Run(config, run_dir, executor)
     if resume and latest is not None:
         run.restore(load_checkpoint(latest))
     if run.pretrain_report is not None:

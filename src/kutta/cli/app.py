@@ -6,11 +6,14 @@ import functools
 import json
 import sys
 from collections.abc import Callable
-from typing import Any, ParamSpec, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, ParamSpec, TypeVar
 
 import typer
 
 from kutta.errors import KuttaError
+
+if TYPE_CHECKING:
+    from kutta.parallel import Executor
 
 app = typer.Typer(
     name="kutta",
@@ -65,3 +68,26 @@ def _root(
     ),
 ) -> None:
     """Physics-informed reinforcement learning for fish-like swimming robots."""
+
+
+#: Options shared by the commands that run many episodes (the rollout layer).
+ExecutorOption = Annotated[
+    str,
+    typer.Option(
+        "--executor",
+        help="Who runs the episodes: auto (a process pool on every core when there are "
+        "several), inprocess, process, or ray.",
+    ),
+]
+WorkersOption = Annotated[int | None, typer.Option(help="Parallel workers [default: every core].")]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(help="Ray only: address of a running cluster (`ray start --head`)."),
+]
+
+
+def open_executor(kind: str, workers: int | None, address: str | None) -> Executor:
+    """The executor the flags ask for (validated by :func:`kutta.parallel.make_executor`)."""
+    from kutta.parallel import make_executor
+
+    return make_executor(kind, workers=workers, address=address)

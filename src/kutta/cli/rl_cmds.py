@@ -10,7 +10,15 @@ import numpy as np
 import typer
 
 from kutta import checks
-from kutta.cli.app import app, print_json, reports_errors
+from kutta.cli.app import (
+    AddressOption,
+    ExecutorOption,
+    WorkersOption,
+    app,
+    open_executor,
+    print_json,
+    reports_errors,
+)
 from kutta.errors import ParameterError
 
 _STAGE_HELP = ("Stage: pretrain, surrogate-dpg, surrogate-dpg-random-init, transfer or "
@@ -36,8 +44,15 @@ def train(
         int | None, typer.Option(help="Seed of the run (same as --set seed=N).")
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    executor: ExecutorOption = "auto",
+    workers: WorkersOption = None,
+    address: AddressOption = None,
 ) -> None:
-    """Train one stage of the curriculum (pre-training, DPG, transfer, baselines)."""
+    """Train one stage of the curriculum (pre-training, DPG, transfer, baselines).
+
+    The episodes of an iteration run on the chosen executor; the result is the same on
+    every executor and worker count.
+    """
     from kutta.agents.config import load_config
     from kutta.agents.trainer import train as run_training
 
@@ -49,7 +64,8 @@ def train(
     if resume and config is None and (out / "config.toml").is_file():
         config = out / "config.toml"
     resolved = load_config(stage, config, overrides)
-    result = run_training(resolved, out, resume=resume)
+    with open_executor(executor, workers, address) as runner:
+        result = run_training(resolved, out, resume=resume, executor=runner)
     print_json({"run_dir": str(result.run_dir), "iterations": result.iterations,
                 "best_reward": result.best_reward if result.iterations else None,
                 "best_iteration": result.best_iteration, "pretrain": result.pretrain})  # fmt: skip
@@ -72,6 +88,9 @@ def evaluate(
         float, typer.Option(help="Seconds dropped before the limit cycle.")
     ] = 50.0,
     theta_target: Annotated[float, typer.Option(help="Target heading [deg].")] = 0.0,
+    executor: ExecutorOption = "auto",
+    workers: WorkersOption = None,
+    address: AddressOption = None,
 ) -> None:
     """Run the deterministic policy from rest; write Fig. 5c/5d, 6, 7 style plots and metrics."""
     from kutta.agents.evaluation import evaluate_policy, write_evaluation
@@ -80,8 +99,9 @@ def evaluate(
     seconds = checks.positive("--seconds", seconds)
     if not 0.0 <= transient < seconds:
         raise ParameterError(f"--transient must lie in [0, {seconds}), got {transient!r}")
-    report = evaluate_policy(checkpoint, backend, targets, sleigh_params, seconds, transient,
-                             float(np.radians(theta_target)))  # fmt: skip
+    with open_executor(executor, workers, address) as runner:
+        report = evaluate_policy(checkpoint, backend, targets, sleigh_params, seconds,
+                                 transient, float(np.radians(theta_target)), runner)  # fmt: skip
     write_evaluation(report, out, title=f"{checkpoint} on {backend}")
     print_json(report.summary())
 

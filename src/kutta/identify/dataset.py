@@ -34,6 +34,7 @@ import numpy as np
 from kutta import checks, fileio
 from kutta._version import __version__
 from kutta.errors import ParameterError
+from kutta.parallel.executors import Executor, InProcessExecutor
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params, simulate
 
 #: Backends a data set can be recorded from.
@@ -358,6 +359,37 @@ def build_dataset(
     if backend == "swimmer":
         return make_swimmer_dataset(params, amplitude, duration, dt, seed, noise, command)
     raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+
+
+@dataclass(frozen=True)
+class DatasetRequest:
+    """The arguments of one :func:`build_dataset` call (picklable, for executors)."""
+
+    backend: str
+    amplitude: float
+    duration: float
+    dt: float = 0.1
+    params: Any = None
+    seed: int | None = None
+    noise: float = 0.0
+    command: str = ""
+
+
+def build_from_request(request: DatasetRequest) -> TransitionDataset:
+    """:func:`build_dataset` on a :class:`DatasetRequest` (what a worker runs)."""
+    return build_dataset(**dataclasses.asdict(request))
+
+
+def build_datasets(
+    requests: list[DatasetRequest], executor: Executor | None = None
+) -> list[TransitionDataset]:
+    """Record several data sets, in the order asked, on ``executor`` (in-process if None).
+
+    The swimmer simulations are independent, so a process pool or Ray cluster runs them
+    side by side; each data set is the same whichever executor made it.
+    """
+    runner = executor if executor is not None else InProcessExecutor()
+    return runner.map(build_from_request, requests)
 
 
 def save_dataset(path: str | os.PathLike[str], dataset: TransitionDataset) -> None:

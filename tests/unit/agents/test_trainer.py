@@ -16,6 +16,7 @@ from kutta.agents.networks import Actor
 from kutta.agents.pretrain import PretrainSettings, pretrain
 from kutta.agents.rollout import EnvironmentSpec
 from kutta.errors import ParameterError
+from kutta.parallel import ProcessPoolExecutor
 
 #: A run small enough for a unit test: 10 s episodes, 2 trajectories, 2 updates of 100.
 TINY = ["iterations=5", "trajectories_per_iteration=2", "updates_per_iteration=2",
@@ -113,3 +114,15 @@ def test_pretrained_actor_swims_a_periodic_gait() -> None:
     assert learned.period < 50.0
     assert learned.mean_u > 0.01  # it swims forward, not merely wobbles
     assert learned.omega_amplitude > 0.1  # the oscillation has not died out
+
+
+def test_swimmer_training_on_a_process_pool_equals_in_process(tmp_path: Path) -> None:
+    """m = 2 swimmer trajectories per iteration fill the pool; the run is unchanged."""
+    swimmer = [*TINY, "iterations=2", "environment.backend=swimmer",
+               "environment.episode_seconds=3.0", "exploration.kind=gaussian",
+               "exploration.deviation=0.2", "evaluate_every=0"]  # fmt: skip
+    config = load_config("direct-swimmer", None, swimmer)
+    trainer.train(config, tmp_path / "serial")
+    with ProcessPoolExecutor(workers=2) as pool:
+        trainer.train(config, tmp_path / "pool", executor=pool)
+    _assert_same_run(tmp_path / "serial", tmp_path / "pool")

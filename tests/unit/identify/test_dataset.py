@@ -198,3 +198,19 @@ def test_metadata_refuses_bad_values() -> None:
         DatasetMetadata("sleigh", {}, 1.0, 0.0, 10.0)
     with pytest.raises(ParameterError, match="backend must be one of"):
         DatasetMetadata("boat", {}, 1.0, 0.1, 10.0)
+
+
+def test_data_sets_built_on_a_process_pool_equal_in_process_ones() -> None:
+    from kutta.identify.dataset import DatasetRequest, build_datasets
+    from kutta.parallel import ProcessPoolExecutor
+
+    requests = [DatasetRequest("sleigh", amplitude, 20.0, seed=3) for amplitude in (1.0, 1.2)]
+    serial = build_datasets(requests)
+    with ProcessPoolExecutor(workers=2) as pool:
+        parallel = build_datasets(requests, pool)
+    for a, b in zip(serial, parallel, strict=True):
+        np.testing.assert_array_equal(a.state, b.state)
+        np.testing.assert_array_equal(a.next_state, b.next_state)
+        assert a.metadata == b.metadata
+    assert serial[0].metadata.amplitude == 1.0
+    assert serial[1].metadata.amplitude == 1.2

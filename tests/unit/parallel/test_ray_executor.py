@@ -69,8 +69,7 @@ def test_ray_reports_an_item_that_keeps_failing(cluster: object) -> None:
 def test_ray_rollouts_match_in_process_bit_for_bit(cluster: object) -> None:
     from kutta.agents.exploration import ExplorationSettings
     from kutta.agents.networks import Actor
-    from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec
-    from kutta.parallel.rollouts import rollout_episodes
+    from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes
 
     actor = Actor()
     actor.initialise(np.random.default_rng(1))

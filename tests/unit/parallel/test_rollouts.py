@@ -7,9 +7,8 @@ import pytest
 
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout_episodes
 from kutta.parallel import InProcessExecutor, ProcessPoolExecutor
-from kutta.parallel.rollouts import rollout_episodes
 
 
 def _actor() -> dict[str, np.ndarray]:
