@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes
+from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes, warm_up
 from kutta.parallel import Executor, InProcessExecutor, ProcessPoolExecutor, make_executor
 
 SPEED_UP_BAR = 1.7
@@ -51,51 +52,55 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trajectories", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=100.0)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     workers = os.cpu_count() or 1
     workload = _workload(args.trajectories, args.seconds)
-    warm = _workload(workers, 1.0)
+    warm = _workload(4 * workers, 1.0)
     print(f"machine: {describe()}")
-    print(f"{args.trajectories} swimmer trajectories of {args.seconds:g} s, 100 panels, full wake")
-
-    serial = InProcessExecutor()
-    _timed(serial, warm)
-    one, reference = _timed(serial, workload)
-    print(f"  1 worker (in-process):   {one:7.2f} s")
-
-    started = time.perf_counter()
-    pool = ProcessPoolExecutor(workers)
-    _timed(pool, warm)
-    print(f"  pool start-up + warm-up: {time.perf_counter() - started:7.2f} s (not in the figures)")
-    many, pooled = _timed(pool, workload)
-    pool.close()
-    speed_up = one / many
-    same = all(
-        np.array_equal(a.observations, b.observations)
-        for a, b in zip(reference, pooled, strict=True)
-    )
-    print(f"  {workers} workers (process pool): {many:7.2f} s, speed-up {speed_up:.2f}x "
-          f"(bar {SPEED_UP_BAR}x: {'meets' if speed_up >= SPEED_UP_BAR else 'MISSES'}); "
-          f"bit-identical: {same}")  # fmt: skip
-
+    print(f"{args.trajectories} swimmer trajectories of {args.seconds:g} s, 100 panels, full "
+          f"wake; median of {args.repeats} rounds, executors interleaved")  # fmt: skip
+    executors: dict[str, Executor] = {
+        "in-process (default threads)": InProcessExecutor(),
+        "1 worker (pool of 1)": ProcessPoolExecutor(1, warm_up=warm_up),
+        f"{workers} workers (process pool)": ProcessPoolExecutor(workers, warm_up=warm_up),
+    }
     try:
-        ray_executor = make_executor("ray", workers=workers)
+        executors[f"{workers} workers (Ray, local)"] = make_executor(
+            "ray", workers=workers, warm_up=warm_up
+        )
     except Exception as error:  # Ray is optional
         print(f"  ray: not run ({error})")
-        return
-    _timed(ray_executor, warm)
-    on_ray, rayed = _timed(ray_executor, workload)
-    ray_executor.close()
-    overhead = on_ray / many - 1.0
-    same = all(
-        np.array_equal(a.observations, b.observations)
-        for a, b in zip(reference, rayed, strict=True)
-    )
-    print(
-        f"  {workers} workers (Ray, local):   {on_ray:7.2f} s, overhead vs pool "
-        f"{100 * overhead:+.1f} % (bar {100 * RAY_OVERHEAD_BAR:.0f} %: "
-        f"{'meets' if overhead <= RAY_OVERHEAD_BAR else 'MISSES'}); bit-identical: {same}"
-    )
+    started = time.perf_counter()
+    for executor in executors.values():
+        _timed(executor, warm)
+    print(f"  start-up and warm-up of all executors: {time.perf_counter() - started:.1f} s")
+    times: dict[str, list[float]] = {name: [] for name in executors}
+    reference = rollout_episodes(*workload)
+    identical = dict.fromkeys(executors, True)
+    for _ in range(args.repeats):
+        for name, executor in executors.items():
+            seconds, result = _timed(executor, workload)
+            times[name].append(seconds)
+            identical[name] &= all(np.array_equal(a.observations, b.observations)
+                                   for a, b in zip(reference, result, strict=True))  # fmt: skip
+    for executor in executors.values():
+        executor.close()
+    median = {name: statistics.median(values) for name, values in times.items()}
+    for name, value in median.items():
+        spread = ", ".join(f"{v:.2f}" for v in times[name])
+        print(f"  {name:34s} {value:6.2f} s  ({spread}); bit-identical: {identical[name]}")
+    one, many = median["1 worker (pool of 1)"], median[f"{workers} workers (process pool)"]
+    speed_up = one / many
+    print(f"  speed-up, {workers} workers over 1: {speed_up:.2f}x (bar {SPEED_UP_BAR}x: "
+          f"{'meets' if speed_up >= SPEED_UP_BAR else 'MISSES'}); over in-process "
+          f"{median['in-process (default threads)'] / many:.2f}x")  # fmt: skip
+    ray_name = f"{workers} workers (Ray, local)"
+    if ray_name in median:
+        overhead = median[ray_name] / many - 1.0
+        print(f"  Ray overhead against the pool: {100 * overhead:+.1f} % (bar "
+              f"{100 * RAY_OVERHEAD_BAR:.0f} %: "
+              f"{'meets' if overhead <= RAY_OVERHEAD_BAR else 'MISSES'})")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -270,3 +270,17 @@ def rollout_episodes(
     # One chunk gains nothing from workers (and gives the same result here).
     runner = executor if executor is not None and len(jobs) > 1 else InProcessExecutor()
     return [trajectory for chunk in runner.map(run_job, jobs) for trajectory in chunk]
+
+
+def warm_up() -> None:
+    """Load the compiled kernels of both backends (a pool worker's warm-up).
+
+    One short sleigh and swimmer episode each; afterwards no episode in this process
+    pays for numba's cache loading.
+    """
+    from kutta.agents.networks import Actor
+
+    actor = Actor().numpy_state()
+    for backend in BACKEND_IDS:
+        rollout(actor, EnvironmentSpec(backend, {"episode_seconds": 0.2}),
+                [EpisodeSpec(seed=0, u_target=1.0)])  # fmt: skip

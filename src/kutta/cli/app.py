@@ -88,6 +88,7 @@ AddressOption = Annotated[
 
 def open_executor(kind: str, workers: int | None, address: str | None) -> Executor:
     """The executor the flags ask for (validated by :func:`kutta.parallel.make_executor`)."""
+    from kutta.agents.rollout import warm_up
     from kutta.parallel import make_executor
 
-    return make_executor(kind, workers=workers, address=address)
+    return make_executor(kind, workers=workers, address=address, warm_up=warm_up)

@@ -76,10 +76,16 @@ class ProcessPoolExecutor(Executor):
     finished results are kept.
     """
 
-    def __init__(self, workers: int | None = None, retries: int = DEFAULT_RETRIES) -> None:
+    def __init__(
+        self,
+        workers: int | None = None,
+        retries: int = DEFAULT_RETRIES,
+        warm_up: Callable[[], object] | None = None,
+    ) -> None:
         count = os.cpu_count() or 1 if workers is None else workers
         self.workers = checks.positive_int("workers", count)
         self.retries = _retries(retries)
+        self.warm_up = warm_up
         self._pool: futures.ProcessPoolExecutor | None = None
 
     def _ensure_pool(self) -> futures.ProcessPoolExecutor:
@@ -88,7 +94,8 @@ class ProcessPoolExecutor(Executor):
                 self._pool = futures.ProcessPoolExecutor(
                     max_workers=self.workers,
                     mp_context=multiprocessing.get_context("spawn"),
-                    initializer=pin_worker_threads,
+                    initializer=_start_worker,
+                    initargs=(self.warm_up,),
                 )
         return self._pool
 
@@ -130,11 +137,19 @@ class ProcessPoolExecutor(Executor):
         self._discard_pool(wait=True)
 
 
+def _start_worker(warm_up: Callable[[], object] | None) -> None:
+    """Initializer of a pool worker: one compute thread, then the optional warm-up."""
+    pin_worker_threads()
+    if warm_up is not None:
+        warm_up()
+
+
 def make_executor(
     backend: str = "auto",
     workers: int | None = None,
     address: str | None = None,
     retries: int = DEFAULT_RETRIES,
+    warm_up: Callable[[], object] | None = None,
 ) -> Executor:
     """The executor called ``backend``.
 
@@ -145,6 +160,8 @@ def make_executor(
         address: Ray only: the address of a running cluster (``ray start --head``);
             a local cluster of ``workers`` CPUs is started when omitted.
         retries: attempts after the first for an item whose worker died or that raised.
+        warm_up: called once in each new pool worker (e.g. to load compiled kernels), so
+            that no item pays for it.
     """
     if backend not in BACKENDS:
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -154,9 +171,9 @@ def make_executor(
     if backend == "ray":
         from kutta.parallel.ray_executor import RayExecutor
 
-        return RayExecutor(workers=count, address=address, retries=retries)
+        return RayExecutor(workers=count, address=address, retries=retries, warm_up=warm_up)
     if backend == "process" or (backend == "auto" and count > 1):
-        return ProcessPoolExecutor(count, retries)
+        return ProcessPoolExecutor(count, retries, warm_up)
     return InProcessExecutor(retries)
 
 

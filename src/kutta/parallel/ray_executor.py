@@ -32,8 +32,15 @@ def _import_ray() -> Any:
 class RayExecutor(Executor):
     """Runs items as Ray tasks on a cluster (started locally unless ``address`` is given)."""
 
-    def __init__(self, workers: int, address: str | None = None, retries: int = 2) -> None:
+    def __init__(
+        self,
+        workers: int,
+        address: str | None = None,
+        retries: int = 2,
+        warm_up: Callable[[], object] | None = None,
+    ) -> None:
         self.workers = checks.positive_int("workers", workers)
+        self.warm_up = warm_up
         self.retries = _retries(retries)
         self._ray = _import_ray()
         self._started_here = False
@@ -49,7 +56,7 @@ class RayExecutor(Executor):
                                         retry_exceptions=True)(_call)  # fmt: skip
 
     def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
-        references = [self._remote.remote(function, item) for item in items]
+        references = [self._remote.remote(function, item, self.warm_up) for item in items]
         results: list[R] = []
         for index, reference in enumerate(references):
             try:
@@ -68,9 +75,17 @@ class RayExecutor(Executor):
             self._started_here = False
 
 
-def _call(function: Callable[[Any], Any], item: Any) -> Any:
-    """Run one item inside a Ray worker with one compute thread."""
+#: Whether this Ray worker process has run its warm-up.
+_warmed = False
+
+
+def _call(function: Callable[[Any], Any], item: Any, warm_up: Callable[[], object] | None) -> Any:
+    """Run one item inside a Ray worker with one compute thread (warmed up once)."""
+    global _warmed
     from kutta.parallel.threads import pin_worker_threads
 
     pin_worker_threads()
+    if warm_up is not None and not _warmed:
+        warm_up()
+        _warmed = True
     return function(item)
