@@ -107,3 +107,22 @@ def test_make_executor_choices_and_refusals() -> None:
         make_executor("process", address="127.0.0.1:6379")
     with pytest.raises(ParameterError, match="retries must be a whole number >= 0"):
         InProcessExecutor(retries=-1)
+
+
+_warmed_here = False
+
+
+def mark_warm() -> None:
+    global _warmed_here
+    _warmed_here = True
+
+
+def report_warm(_: int) -> bool:
+    return _warmed_here
+
+
+def test_pool_workers_run_their_warm_up_before_any_item() -> None:
+    with ProcessPoolExecutor(workers=2, warm_up=mark_warm) as pool:
+        assert pool.map(report_warm, list(range(6))) == [True] * 6
+    with ProcessPoolExecutor(workers=1) as pool:
+        assert pool.map(report_warm, [0]) == [False]
