@@ -2,30 +2,22 @@
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
-import numpy as np
 import typer
 
-from kutta import __version__, checks
+from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError
-from kutta.fileio import write_bytes, write_json, write_text
 from kutta.identify.dataset import (
     BACKENDS,
-    TransitionDataset,
     build_dataset,
     load_dataset,
     save_dataset,
 )
-from kutta.identify.fit import METHODS, FitResult, fit_dataset, predict_trajectory
-from kutta.sleigh import reduced_velocity_derivative
-
-#: Forcing periods of ``A sin t`` at the end of the run shown in Fig. 3a and 3b.
-_SHOWN_PERIODS = 2
+from kutta.identify.fit import METHODS
+from kutta.identify.report import fit_report, write_fit_report
 
 
 @app.command()
@@ -69,44 +61,6 @@ def dataset(
     typer.echo(f"wrote {len(data)} transitions ({backend}, tau = {amplitude:g} sin t) to {out}")
 
 
-def _title(data: TransitionDataset) -> str:
-    return f"{data.metadata.backend}, tau = {data.metadata.amplitude:g} sin t"
-
-
-def _figure_panels(data: TransitionDataset, result: FitResult) -> tuple[Any, Any]:
-    """The Fig. 3a and Fig. 3b panels of one data set and its fit."""
-    from kutta.plotting.identify import CyclePanel, VectorFieldPanel
-
-    t, u, omega = data.trajectory()
-    model_t, model_u, model_omega = predict_trajectory(result.params, data)
-    shown = t >= t[-1] - _SHOWN_PERIODS * 2.0 * math.pi - 1e-9
-    torque = np.append(data.torque, data.torque[-1])  # torque held from each sample on
-    model_du, model_domega = reduced_velocity_derivative(
-        result.params, model_u, model_omega, torque
-    )
-    cycle_panel = CyclePanel(
-        _title(data), u[shown], omega[shown], model_u[shown], model_omega[shown]
-    )
-    field_panel = VectorFieldPanel(
-        _title(data),
-        t[shown],
-        np.gradient(u, t)[shown],
-        np.gradient(omega, t)[shown],
-        model_t[shown],
-        model_du[shown],
-        model_domega[shown],
-    )
-    return cycle_panel, field_panel
-
-
-def _params_toml(result: FitResult, source: Path) -> str:
-    header = (
-        f"# Chaplygin-sleigh surrogate fitted by `kutta fit` (method {result.method}) to "
-        f"{source}\n# kutta {__version__}; u0 error {result.u0_error!r}\n"
-    )
-    return header + result.params.to_toml()
-
-
 @app.command()
 @reports_errors
 def fit(
@@ -126,27 +80,9 @@ def fit(
     if method not in METHODS:
         raise ParameterError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     datasets = [load_dataset(path) for path in files]
-    for path, data in zip(files, datasets, strict=True):
-        if not data.is_trajectory:
-            raise ParameterError(f"{path}: the transitions are not one run; Fig. 3 needs one")
-    results = [fit_dataset(data, method) for data in datasets]
-
-    from kutta.plotting.identify import figure_png, limit_cycle_figure, vector_field_figure
-
-    panels = [_figure_panels(data, result) for data, result in zip(datasets, results, strict=True)]
-    fig3a = figure_png(limit_cycle_figure([cycle for cycle, _ in panels]))
-    fig3b = figure_png(vector_field_figure([field for _, field in panels]))
-    fits = [
-        {"dataset": str(path), "metadata": dataclasses.asdict(data.metadata), **result.as_dict()}
-        for path, data, result in zip(files, datasets, results, strict=True)
-    ]
-    # Everything is computed: only now write, each file atomically.
-    for index, (path, result) in enumerate(zip(files, results, strict=True)):
-        name = "params.toml" if index == 0 else f"params-{index + 1}.toml"
-        write_text(out / name, _params_toml(result, path))
-    write_json(out / "fit.json", {"kutta_version": __version__, "method": method, "fits": fits})
-    write_bytes(out / "fig3a.png", fig3a)
-    write_bytes(out / "fig3b.png", fig3b)
+    report = fit_report(files, datasets, method)
+    write_fit_report(report, out)  # everything is computed: only now write
+    fits, results = report.fits, report.results
     if json:
         print_json(
             {

@@ -1,0 +1,72 @@
+"""Budgets of ``kutta reproduce``: the paper's (``full``) and a reduced one (``quick``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from kutta import checks
+from kutta.errors import ParameterError
+
+#: Names of the budgets.
+BUDGETS = ("quick", "full")
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much of each stage ``kutta reproduce`` runs.
+
+    Attributes:
+        name: ``"quick"`` or ``"full"``.
+        seeds: seeds of each compared training run (medians and spread over them).
+        surrogate_iterations: DPG iterations on the surrogate (paper: 3000).
+        curriculum_starts: iterations at which the five u_t ranges of the velocity
+            curriculum begin (paper: 0, 500, 1000, 1500, 2500).
+        evaluate_every: iterations between deterministic evaluations (Fig. 5a/5b curves).
+        swimmer_trajectories: swimmer trajectories of a fine-tuning or direct run (m = 1 per
+            iteration; paper: 150).
+        swimmer_updates: DPG updates per swimmer trajectory (paper: 7500 / 150 = 50).
+        tracking_seconds: longest simulated time of a path-tracking run [s].
+    """
+
+    name: str
+    seeds: int
+    surrogate_iterations: int
+    curriculum_starts: tuple[int, int, int, int, int]
+    evaluate_every: int
+    swimmer_trajectories: int
+    swimmer_updates: int
+    tracking_seconds: float
+
+    def __post_init__(self) -> None:
+        if self.name not in BUDGETS:
+            raise ParameterError(f"budget must be one of {', '.join(BUDGETS)}, got {self.name!r}")
+        for field in ("seeds", "surrogate_iterations", "evaluate_every", "swimmer_trajectories",
+                      "swimmer_updates"):  # fmt: skip
+            checks.positive_int(field, getattr(self, field))
+        checks.positive("tracking_seconds", self.tracking_seconds)
+        starts = self.curriculum_starts
+        if starts[0] != 0 or any(b <= a for a, b in zip(starts, starts[1:], strict=False)):
+            raise ParameterError(f"curriculum_starts must rise from 0, got {starts}")
+
+    def as_dict(self) -> dict[str, object]:
+        """A TOML/JSON-ready dictionary."""
+        return asdict(self)
+
+
+#: The paper's budgets (PAPER-NOTES 13 for the swimmer stages).
+FULL = Budget("full", seeds=3, surrogate_iterations=3000,
+              curriculum_starts=(0, 500, 1000, 1500, 2500), evaluate_every=10,
+              swimmer_trajectories=150, swimmer_updates=50, tracking_seconds=300.0)  # fmt: skip
+#: A reduced budget that runs the whole pipeline in minutes (the README's main job).
+QUICK = Budget("quick", seeds=1, surrogate_iterations=120,
+               curriculum_starts=(0, 20, 40, 60, 100), evaluate_every=5,
+               swimmer_trajectories=8, swimmer_updates=25, tracking_seconds=150.0)  # fmt: skip
+
+
+def budget(name: str) -> Budget:
+    """The budget called ``name``."""
+    if name == "quick":
+        return QUICK
+    if name == "full":
+        return FULL
+    raise ParameterError(f"budget must be one of {', '.join(BUDGETS)}, got {name!r}")
