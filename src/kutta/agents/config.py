@@ -23,7 +23,7 @@ from typing import Any
 import tomli_w
 
 from kutta import checks
-from kutta.agents.curriculum import Curriculum
+from kutta.agents.curriculum import Curriculum, HeadingCurriculum
 from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.pretrain import PretrainSettings
@@ -125,6 +125,8 @@ class TrainConfig:
         evaluation_targets: u_t of the deterministic evaluation episodes [BL/s].
         tensorboard: write TensorBoard event files.
         progress_bar: show a progress bar on stderr.
+        heading_curriculum: theta_target changing within episodes (beyond the paper;
+            off by default, ``kind = "none"``).
     """
 
     stage: str = "surrogate-dpg"
@@ -143,6 +145,7 @@ class TrainConfig:
     exploration: ExplorationSettings = field(default_factory=ExplorationSettings)
     dpg: DPGSettings = field(default_factory=DPGSettings)
     curriculum: Curriculum = field(default_factory=Curriculum)
+    heading_curriculum: HeadingCurriculum = field(default_factory=HeadingCurriculum)
     init: InitConfig = field(default_factory=InitConfig)
     pretrain: PretrainSettings = field(default_factory=PretrainSettings)
 

@@ -16,19 +16,26 @@ episodes into chunks whose size does not depend on the executor or its worker co
 (10 sleigh episodes as one batched vector environment; one swimmer episode per chunk),
 so the same episode specifications give the same trajectories, bit for bit, in-process,
 on a process pool of any size, or on Ray (:mod:`kutta.parallel`).
+
+An episode may carry a :class:`HeadingSchedule` (the heading curriculum, beyond the paper):
+theta_target then changes within the episode. The schedule is data in the specification,
+so the trajectory still depends on the specification alone.
 """
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import gymnasium
 import numpy as np
 
 from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
 from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
+from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.vector import SleighVectorEnv
 from kutta.errors import ParameterError
 from kutta.parallel.executors import Executor, InProcessExecutor
@@ -67,11 +74,67 @@ class EnvironmentSpec:
         return float(self.kwargs.get("torque_limit", 4.0))
 
     @property
+    def dt(self) -> float:
+        """Control interval [s] (0.1 unless its kwargs say otherwise)."""
+        return float(self.kwargs.get("dt", 0.1))
+
+    @property
     def steps(self) -> int:
         """Control steps per episode."""
-        return round(
-            float(self.kwargs.get("episode_seconds", 100.0)) / float(self.kwargs.get("dt", 0.1))
+        return round(float(self.kwargs.get("episode_seconds", 100.0)) / self.dt)
+
+
+@dataclass(frozen=True)
+class HeadingSchedule:
+    """theta_target within an episode, piecewise linear in time (the heading curriculum).
+
+    On segment k, ``times[k] <= t < times[k + 1]`` (the last segment runs on), the offset
+    is ``headings[k] + rates[k] (t - times[k])`` [rad]; a step is a segment with rate 0, a
+    ramp (a steady turn) a segment with rate != 0. The episode's target heading at time t
+    is ``EpisodeSpec.theta_target`` plus this offset.
+
+    Attributes:
+        times: segment starts [s], the first 0, strictly increasing.
+        headings: offset at each segment's start [rad], finite.
+        rates: turn rate of each segment [rad/s], finite.
+
+    >>> HeadingSchedule((0.0, 10.0), (0.0, 0.5), (0.0, 0.1)).values(np.array([5.0, 12.0]))
+    array([0. , 0.7])
+    """
+
+    times: tuple[float, ...] = (0.0,)
+    headings: tuple[float, ...] = (0.0,)
+    rates: tuple[float, ...] = (0.0,)
+
+    def __post_init__(self) -> None:
+        times = tuple(float(v) for v in self.times)
+        headings = tuple(float(v) for v in self.headings)
+        rates = tuple(float(v) for v in self.rates)
+        if not (len(times) == len(headings) == len(rates) >= 1):
+            raise ParameterError(
+                "a heading schedule needs as many times, headings and rates (>= 1), got "
+                f"{len(times)}, {len(headings)} and {len(rates)}"
+            )
+        if not all(math.isfinite(v) for v in (*times, *headings, *rates)):
+            raise ParameterError("a heading schedule's times, headings and rates must be finite")
+        if times[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(times)):
+            raise ParameterError(
+                f"heading schedule times must start at 0 and increase strictly, got {list(times)}"
+            )
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "headings", headings)
+        object.__setattr__(self, "rates", rates)
+
+    def values(self, times: np.ndarray) -> np.ndarray:
+        """(K,) float64 offsets [rad] at (K,) float64 times [s] (>= 0)."""
+        at = np.asarray(times, dtype=np.float64)
+        segment = np.searchsorted(np.array(self.times), at, side="right") - 1
+        segment = np.clip(segment, 0, len(self.times) - 1)
+        start = np.array(self.times)[segment]
+        offsets: np.ndarray = np.array(self.headings)[segment] + np.array(self.rates)[segment] * (
+            at - start
         )
+        return offsets
 
 
 @dataclass(frozen=True)
@@ -84,6 +147,8 @@ class EpisodeSpec:
         theta_target: target heading [rad].
         initial_state: (u, omega, x, y, theta) to start from; rest at the origin if None.
         exploration: the exploratory policy of this episode.
+        heading: theta_target changing within the episode (offsets added to
+            ``theta_target``); constant ``theta_target`` if None (the paper's episodes).
     """
 
     seed: int
@@ -91,6 +156,7 @@ class EpisodeSpec:
     theta_target: float = 0.0
     initial_state: tuple[float, float, float, float, float] | None = None
     exploration: ExplorationSettings = field(default_factory=lambda: ExplorationSettings("none"))
+    heading: HeadingSchedule | None = None
 
 
 @dataclass(frozen=True)
@@ -105,6 +171,10 @@ class Trajectory:
         truncated: (T,) bool, the time limit (True at the last step only).
         infos: each of :data:`KEPT_INFOS` as (T + 1,) float64, plus ``torque`` (T,) [-]
             and ``time`` (T + 1,) [s].
+
+    With a :class:`HeadingSchedule`, ``observations[t + 1]`` holds the target of step
+    t + 1 (what the next action sees), while ``rewards[t]`` and ``infos["theta_error"][t + 1]``
+    measure the state after step t against the target in force during step t.
     """
 
     observations: np.ndarray
@@ -131,10 +201,33 @@ def rollout(
     return [_rollout_single(actor, environment, spec) for spec in episodes]
 
 
-def _reset_options(episodes: Sequence[EpisodeSpec]) -> dict[str, Any]:
+def heading_targets(
+    episodes: Sequence[EpisodeSpec], environment: EnvironmentSpec
+) -> np.ndarray | None:
+    """(T + 1, B) float64 theta_target [rad] of B episodes at each step, or None.
+
+    None when no episode has a :class:`HeadingSchedule` (every target stays constant).
+    Row t is the target in force from time ``t dt`` on (row 0 at the reset).
+    """
+    if all(e.heading is None for e in episodes):
+        return None
+    times = np.arange(environment.steps + 1) * environment.dt
+    columns = [
+        np.full(times.size, e.theta_target)
+        if e.heading is None
+        else e.theta_target + e.heading.values(times)
+        for e in episodes
+    ]
+    return np.stack(columns, axis=1)
+
+
+def _reset_options(
+    episodes: Sequence[EpisodeSpec], targets: np.ndarray | None = None
+) -> dict[str, Any]:
+    headings = [e.theta_target for e in episodes] if targets is None else targets[0]
     options: dict[str, Any] = {
         "u_target": np.array([e.u_target for e in episodes], dtype=np.float64),
-        "theta_target": np.array([e.theta_target for e in episodes], dtype=np.float64),
+        "theta_target": np.array(headings, dtype=np.float64),
     }
     states = [np.zeros(5) if e.initial_state is None else e.initial_state for e in episodes]
     options["initial_state"] = np.array(states, dtype=np.float64)
@@ -182,7 +275,8 @@ def _rollout_sleigh_batch(
     batch, steps, limit = len(episodes), environment.steps, environment.torque_limit
     env = SleighVectorEnv(batch, **dict(environment.kwargs))
     layers = flatten(actor)
-    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes))
+    targets = heading_targets(episodes, environment)
+    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes, targets))
     noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
     replace = np.stack([n.replace for n in noises], axis=1)
     replacement = np.stack([n.replacement for n in noises], axis=1)
@@ -194,6 +288,8 @@ def _rollout_sleigh_batch(
         observation, reward, terminated, truncated, info = env.step(
             raw_to_env_action(raw, limit)[:, None]
         )
+        if targets is not None:  # the next step's target: s' is what the next action sees
+            observation = env.set_targets(theta_target=targets[t + 1])
         recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
         recorder.terminated[t], recorder.truncated[t] = terminated, truncated
         recorder.record(t + 1, observation, info)
@@ -207,7 +303,8 @@ def _rollout_single(
     steps, limit = environment.steps, environment.torque_limit
     env = gymnasium.make(BACKEND_IDS[environment.backend], **dict(environment.kwargs))
     layers = flatten(actor)
-    options = {key: value[0] for key, value in _reset_options([spec]).items()}
+    targets = heading_targets([spec], environment)
+    options = {key: value[0] for key, value in _reset_options([spec], targets).items()}
     observation, info = env.reset(seed=spec.seed, options=options)
     noise = draw_noise(spec.exploration, spec.seed, steps)
     recorder = _Recorder(1, steps, observation[None], info)
@@ -216,6 +313,9 @@ def _rollout_single(
         raw = explore(greedy, noise.replace[t : t + 1], noise.replacement[t : t + 1],
                       noise.additive[t : t + 1])  # fmt: skip
         observation, reward, terminated, truncated, info = env.step(raw_to_env_action(raw, limit))
+        if targets is not None:
+            task = cast(SwimmingEnv, env.unwrapped)
+            observation = task.set_targets(theta_target=float(targets[t + 1, 0]))
         recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
         recorder.terminated[t], recorder.truncated[t] = terminated, truncated
         recorder.record(t + 1, observation[None], info)

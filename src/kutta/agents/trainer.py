@@ -2,7 +2,8 @@
 
 A DPG iteration (section "Deterministic policy gradient ..."):
 
-1. draw the m target speeds from the curriculum's range and m episode seeds;
+1. draw the m target speeds from the curriculum's range and m episode seeds (and, with
+   the heading curriculum, each episode's heading schedule from its seed);
 2. run the m trajectories with the exploratory policy -- one batched rollout on the
    sleigh -- and append their transitions to the buffer;
 3. perform n DPG updates (:func:`kutta.agents.dpg.update`), alpha = 0 while frozen;
@@ -56,6 +57,8 @@ METRIC_COLUMNS = ("iteration", "u_target_low", "u_target_high", "alpha", "episod
                   "critic_loss", "actor_loss", "mean_speed_error", "mean_heading_error",
                   "buffer_size")  # fmt: skip
 TIME_COLUMNS = ("iteration_seconds", "elapsed_seconds")
+#: Columns of the heading curriculum's limits (only when it is on): [rad] and [rad/s].
+HEADING_COLUMNS = ("heading_step_max", "heading_rate_max")
 
 
 @dataclass(frozen=True)
@@ -214,6 +217,7 @@ class _Run:
         evaluations = [evaluation_column(u) for u in self.config.evaluation_targets]
         return [
             *METRIC_COLUMNS,
+            *(HEADING_COLUMNS if self.config.heading_curriculum.enabled else ()),
             *(evaluations if self.config.evaluate_every else []),
             *TIME_COLUMNS,
         ]
@@ -227,7 +231,10 @@ def _iteration(run: _Run) -> dict[str, Any]:
     m = config.trajectories_per_iteration
     u_targets = run.rng.uniform(low, high, size=m)
     seeds = run.rng.integers(0, 2**63 - 1, size=m)
-    specs = [EpisodeSpec(seed=int(s), u_target=float(u), exploration=config.exploration)
+    headings = config.heading_curriculum  # draws from each episode's seed, not from run.rng
+    seconds = config.environment.episode_seconds
+    specs = [EpisodeSpec(seed=int(s), u_target=float(u), exploration=config.exploration,
+                         heading=headings.draw(it, int(s), seconds))
              for s, u in zip(seeds, u_targets, strict=True)]  # fmt: skip
     acting = {
         "actor": run.learner.actor.network.numpy_state(),
@@ -243,6 +250,8 @@ def _iteration(run: _Run) -> dict[str, Any]:
                            "critic_loss": float(np.mean([r.critic_loss for r in results])),
                            "actor_loss": float(np.mean([r.actor_loss for r in results])),
                            "buffer_size": len(run.buffer)}  # fmt: skip
+    if headings.enabled:
+        row["heading_step_max"], row["heading_rate_max"] = headings.limits(it)
     if config.evaluate_every and (it % config.evaluate_every == 0 or it == config.iterations - 1):
         evaluation = [
             EpisodeSpec(seed=EVALUATION_SEED, u_target=u) for u in config.evaluation_targets

@@ -9,8 +9,10 @@ from __future__ import annotations
 from kutta.cli import (
     identify_cmds,  # noqa: F401  (registers `kutta dataset`, `kutta fit`)
     panel_cmds,  # noqa: F401  (registers `kutta validate`, `kutta swim`)
+    reproduce_cmd,  # noqa: F401  (registers `kutta reproduce`)
     rl_cmds,  # noqa: F401  (registers `kutta train`, `kutta evaluate`, `kutta plot-runs`)
     sleigh_cmd,  # noqa: F401  (registers `kutta sleigh`)
+    track_cmd,  # noqa: F401  (registers `kutta track`)
 )
 from kutta.cli.app import app
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import asdict, dataclass
 
 from kutta import checks
@@ -16,7 +17,7 @@ class Budget:
     """How much of each stage ``kutta reproduce`` runs.
 
     Attributes:
-        name: ``"quick"`` or ``"full"``.
+        name: ``"quick"``, ``"full"``, or another label for a custom budget.
         seeds: seeds of each compared training run (medians and spread over them).
         surrogate_iterations: DPG iterations on the surrogate (paper: 3000).
         curriculum_starts: iterations at which the five u_t ranges of the velocity
@@ -26,6 +27,8 @@ class Budget:
             iteration; paper: 150).
         swimmer_updates: DPG updates per swimmer trajectory (paper: 7500 / 150 = 50).
         tracking_seconds: longest simulated time of a path-tracking run [s].
+        evaluation_seconds: length of each deterministic evaluation episode [s] (the
+            paper's 100 s from rest; the first half is dropped as transient).
     """
 
     name: str
@@ -36,16 +39,23 @@ class Budget:
     swimmer_trajectories: int
     swimmer_updates: int
     tracking_seconds: float
+    evaluation_seconds: float = 100.0
 
     def __post_init__(self) -> None:
-        if self.name not in BUDGETS:
-            raise ParameterError(f"budget must be one of {', '.join(BUDGETS)}, got {self.name!r}")
-        for field in ("seeds", "surrogate_iterations", "evaluate_every", "swimmer_trajectories",
-                      "swimmer_updates"):  # fmt: skip
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"a budget needs a name, got {self.name!r}")
+        for field in (
+            "seeds",
+            "surrogate_iterations",
+            "evaluate_every",
+            "swimmer_trajectories",
+            "swimmer_updates",
+        ):
             checks.positive_int(field, getattr(self, field))
         checks.positive("tracking_seconds", self.tracking_seconds)
+        checks.positive("evaluation_seconds", self.evaluation_seconds)
         starts = self.curriculum_starts
-        if starts[0] != 0 or any(b <= a for a, b in zip(starts, starts[1:], strict=False)):
+        if starts[0] != 0 or any(b <= a for a, b in itertools.pairwise(starts)):
             raise ParameterError(f"curriculum_starts must rise from 0, got {starts}")
 
     def as_dict(self) -> dict[str, object]:
@@ -54,13 +64,27 @@ class Budget:
 
 
 #: The paper's budgets (PAPER-NOTES 13 for the swimmer stages).
-FULL = Budget("full", seeds=3, surrogate_iterations=3000,
-              curriculum_starts=(0, 500, 1000, 1500, 2500), evaluate_every=10,
-              swimmer_trajectories=150, swimmer_updates=50, tracking_seconds=300.0)  # fmt: skip
+FULL = Budget(
+    "full",
+    seeds=3,
+    surrogate_iterations=3000,
+    curriculum_starts=(0, 500, 1000, 1500, 2500),
+    evaluate_every=10,
+    swimmer_trajectories=150,
+    swimmer_updates=50,
+    tracking_seconds=300.0,
+)
 #: A reduced budget that runs the whole pipeline in minutes (the README's main job).
-QUICK = Budget("quick", seeds=1, surrogate_iterations=120,
-               curriculum_starts=(0, 20, 40, 60, 100), evaluate_every=5,
-               swimmer_trajectories=8, swimmer_updates=25, tracking_seconds=150.0)  # fmt: skip
+QUICK = Budget(
+    "quick",
+    seeds=1,
+    surrogate_iterations=120,
+    curriculum_starts=(0, 20, 40, 60, 100),
+    evaluate_every=5,
+    swimmer_trajectories=8,
+    swimmer_updates=25,
+    tracking_seconds=150.0,
+)
 
 
 def budget(name: str) -> Budget:

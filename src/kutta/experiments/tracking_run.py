@@ -67,11 +67,16 @@ class SpeedSchedule:
 class TrackingResult:
     """A tracked trajectory; arrays have one row per control step, (T,) or (T, 2).
 
+    Row k is the state after control step k (time ``t[k] = (k + 1) dt``).
+
     Attributes:
         t: times [s]; position: (T, 2) world [BL]; theta: heading [rad]; u, omega:
-        speed [BL/s] and yaw rate [rad/s]; torque: applied torque; u_reference: the
-        schedule's speed; theta_target: the pursuer's heading [rad]; cross_track:
-        distance to the path [BL]; completed: fraction of the path's length reached.
+        speed [BL/s] and yaw rate [rad/s]; torque: applied torque during step k;
+        u_reference: the schedule's speed [BL/s]; theta_target: the pursuer's heading
+        [rad]; cross_track: distance to the path [BL]; completed: fraction of the path's
+        length reached; raw_action: (T,) the actor's raw output ``a`` of step k before the
+        attenuation ``tau_m tanh(a / tau_m)`` (what the paper's Fig. 9 plots), or None
+        when the policy is not an actor.
     """
 
     t: np.ndarray
@@ -84,13 +89,16 @@ class TrackingResult:
     theta_target: np.ndarray
     cross_track: np.ndarray
     completed: float
+    raw_action: np.ndarray | None = None
 
     def metrics(self) -> dict[str, float]:
-        """Mean and maximum cross-track distance [BL], mean |u - u_ref|, path completed."""
+        """Mean and maximum cross-track distance [BL], mean |u - u_ref| and mean u - u_ref
+        [BL/s] (``mean_speed_bias``: > 0 overshoots), path completed, duration [s]."""
         return {
             "mean_cross_track": float(np.mean(self.cross_track)),
             "max_cross_track": float(np.max(self.cross_track)),
             "mean_speed_error": float(np.mean(np.abs(self.u - self.u_reference))),
+            "mean_speed_bias": float(np.mean(self.u - self.u_reference)),
             "fraction_completed": self.completed,
             "duration": float(self.t[-1]),
         }
@@ -122,9 +130,11 @@ def track(
         "u_target": schedule.at(0.0), "theta_target": heading,
         "initial_state": [0.0, 0.0, start[0], start[1], heading]})  # fmt: skip
     rows: list[list[float]] = []
+    indices: list[int] = []
     steps = round(max_seconds / env.config.dt)
     for _ in range(steps):
         target = pursuer.target_heading(info["x"], info["y"])
+        indices.append(pursuer.target_index)
         observation = env.set_targets(u_target=schedule.at(info["time"]), theta_target=target)
         action = np.asarray(policy(observation), dtype=np.float32).reshape(1)
         observation, _, _, truncated, info = env.step(np.clip(action, -1.0, 1.0))
@@ -138,8 +148,31 @@ def track(
         t=data[:, 0], position=position, theta=data[:, 3], u=data[:, 4], omega=data[:, 5],
         torque=data[:, 6], u_reference=data[:, 7], theta_target=data[:, 8],
         cross_track=path.cross_track_distance(position),
-        completed=float(np.max(path.fraction_completed(position))),
+        completed=float(np.max(_progress(path, position, np.array(indices),
+                                          PROGRESS_WINDOW * sight_horizon))) / path.length,
     )  # fmt: skip
+
+
+#: Window behind the pursuer's target, in sight horizons, where the body's progress is sought.
+PROGRESS_WINDOW = 5.0
+
+
+def _progress(path: Path, position: np.ndarray, indices: np.ndarray, window: float) -> np.ndarray:
+    """(T,) arc length [BL] of the body's closest path point, sought near the pursuer's target.
+
+    Each of the (T, 2) positions is projected onto the part of the path from ``window`` [BL]
+    behind its step's target point (index in ``indices``) up to that point, so a path that
+    meets or overlaps itself (a closed circle, 1.5 laps) does not count the start as the end.
+    """
+    arc = path.arc_length()
+    progress = np.empty(position.shape[0])
+    for index in np.unique(indices):
+        last = max(int(index), 1)
+        first = min(int(np.searchsorted(arc, arc[index] - window, side="left")), last - 1)
+        piece = Path(path.points[first : last + 1])
+        rows = indices == index
+        progress[rows] = arc[first] + piece.closest_arc_length(position[rows])
+    return progress
 
 
 def _initial_heading(path: Path) -> float:

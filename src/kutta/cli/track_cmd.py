@@ -1,0 +1,61 @@
+"""``kutta track``: pure-pursuit path tracking with a trained policy (the paper's Fig. 9)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kutta.cli.app import app, print_json, reports_errors
+
+_PATH_HELP = ("line, sinusoid, circle (sized like the paper's Fig. 9; docs/tracking.md) or a "
+              "CSV file of x,y points in BL.")  # fmt: skip
+_SPEEDS_HELP = ("Piecewise-constant reference speed TIME:SPEED,... in seconds and BL/s, e.g. "
+                "'0:1.0,100:1.5' (default: the path's own, changing at 100 s).")  # fmt: skip
+
+
+@app.command()
+@reports_errors
+def track(
+    checkpoint: Annotated[
+        Path, typer.Argument(help="Checkpoint directory (e.g. RUN/checkpoints/best).")
+    ],
+    out: Annotated[Path, typer.Option(help="Directory for trajectory, figure and metrics.")],
+    path: Annotated[str, typer.Option("--path", help=_PATH_HELP)] = "line",
+    speeds: Annotated[str | None, typer.Option(help=_SPEEDS_HELP)] = None,
+    backend: Annotated[str, typer.Option(help="swimmer (the paper's) or sleigh.")] = "swimmer",
+    sight_horizon: Annotated[
+        float, typer.Option(help="Pure pursuit's sight horizon d in BL (the paper's 10).")
+    ] = 10.0,
+    max_seconds: Annotated[
+        float, typer.Option(help="Longest run in seconds; it stops once the path's end is near.")
+    ] = 200.0,
+    sleigh_params: Annotated[
+        str, typer.Option(help="Sleigh preset or .toml file (--backend sleigh).")
+    ] = "low-speed",
+    seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
+    json_output: Annotated[
+        bool, typer.Option("--json", help="Print metrics.json on stdout.")
+    ] = False,
+) -> None:
+    """Track a path: pure pursuit sets theta_target, the policy swims it at the set speeds.
+
+    Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
+    panels) and metrics.json (cross-track distance [BL], speed error, path completed).
+    """
+    from kutta.experiments.track_checkpoint import track_to_directory
+
+    report = track_to_directory(checkpoint, path, out, speeds, backend, sight_horizon,
+                                max_seconds, sleigh_params, seed)  # fmt: skip
+    if json_output:
+        print_json(report)
+        return
+    metrics = report["metrics"]
+    typer.echo(
+        f"{report['path']} on {report['backend']}: mean cross-track "
+        f"{metrics['mean_cross_track']:.2f} BL (max {metrics['max_cross_track']:.2f}), "
+        f"mean |u - u_ref| {metrics['mean_speed_error']:.3f} BL/s, "
+        f"{100 * metrics['fraction_completed']:.0f} % of the path in "
+        f"{metrics['duration']:.1f} s; written to {out}"
+    )

@@ -1,0 +1,208 @@
+"""``report.md`` of ``kutta reproduce``: each of the paper's numbers beside kutta's.
+
+Reads only the stages' ``stage.json`` summaries, so the report can be rewritten at any
+time from a (partial) reproduction; a stage not yet run shows as such.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from kutta._version import __version__
+from kutta.fileio import write_text
+
+if TYPE_CHECKING:
+    from kutta.experiments.reproduce import Context
+
+#: The paper's values the report compares against (Rodwell & Tallapragada 2023).
+PAPER = {
+    "swimmer u0, A = 1.0 [BL/s]": "0.606",
+    "swimmer u0, A = 1.2 [BL/s]": "1.90",
+    "low-speed fit (m, I, b, c_u, c_w)": "0.93, 0.98, 0.068, 0.041, 0.0043",
+    "high-speed fit (m, I, b, c_u, c_w)": "0.36, 0.93, 0.17, 0.026, 0.058",
+    "low-speed u0 error": "0.066",
+    "high-speed u0 error": "3.11e-5",
+    "epoch reward at u_t = 0.8, pre-trained": "about -350",
+    "epoch reward at u_t = 0.8, random init": "about -800",
+    "reward per step on the swimmer, curriculum": "better than -1",
+    "reward per step on the swimmer, direct RL": "about -3",
+}
+#: The paper's costs (Intel Xeon Gold 6148F, TensorFlow/Keras).
+PAPER_COSTS = {
+    "one 100 s swimmer trajectory": "5.49 min",
+    "1000 DPG updates": "16.1 min",
+    "10 sleigh trajectories": "6.1 s",
+    "fluid stage (150 trajectories, 7500 updates)": "about 16 h",
+}
+
+
+def _summaries(out: Path, stages: Sequence[str]) -> dict[str, dict[str, Any]]:
+    found = {}
+    for name in stages:
+        marker = out / name / "stage.json"
+        if marker.is_file():
+            found[name] = json.loads(marker.read_text(encoding="utf-8"))
+    return found
+
+
+def _fmt(value: Any, digits: int = 3) -> str:
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def _median_metric(evaluations: dict[str, Any], prefix: str, index: int, key: str) -> str:
+    values = [runs[index][key] for name, runs in evaluations.items() if name.startswith(prefix)]
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    spread = f" [{min(values):.3g}, {max(values):.3g}]" if len(values) > 1 else ""
+    return f"{statistics.median(values):.3g}{spread}"
+
+
+def _identification_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
+    rows = []
+    for label, fit in zip(("low-speed", "high-speed"), summary["fits"], strict=True):
+        p = fit["params"]
+        values = ", ".join(
+            _fmt(p[k])
+            for k in ("mass", "inertia", "constraint_distance", "damping_u", "damping_omega")
+        )
+        rows.append((f"{label} fit (m, I, b, c_u, c_w)", values))
+        rows.append((f"{label} u0 error", _fmt(fit["u0"]["error"])))
+    return rows
+
+
+def _learning_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
+    rows = []
+    for init, label in (("pretrain", "pre-trained"), ("random", "random init")):
+        curve = summary["curves"][f"{init}, u_t = 0.8"]
+        finals = curve["final"]
+        spread = f" [{min(finals):.0f}, {max(finals):.0f}]" if len(finals) > 1 else ""
+        rows.append(
+            (
+                f"epoch reward at u_t = 0.8, {label}",
+                f"{curve['median_final']:.0f}{spread}; within 10 % of it from iteration "
+                f"{curve['first_within_10_percent']}",
+            )
+        )
+    return rows
+
+
+def write_report(context: Context, stages: Sequence[str]) -> Path:
+    """Write ``OUT/report.md`` from the finished stages' summaries; return its path."""
+    out, budget = context.out, context.budget
+    found = _summaries(out, stages)
+    lines = [
+        "# kutta reproduction of Rodwell & Tallapragada (2023)",
+        "",
+        f"kutta {__version__}, budget **{budget.name}**"
+        + (
+            " (reduced budgets: numbers are indicative, not the paper's protocol)"
+            if budget.name == "quick"
+            else " (the paper's budgets)"
+        )
+        + ".",
+        f"Budget: {json.dumps(budget.as_dict())}.",
+        "",
+        "## The paper's numbers beside kutta's",
+        "",
+        "| quantity | paper | kutta |",
+        "|---|---|---|",
+    ]
+    kutta: dict[str, str] = {}
+    if "fig2" in found:
+        swimmer = found["fig2"]["summary"]["swimmer"]
+        kutta["swimmer u0, A = 1.0 [BL/s]"] = _fmt(swimmer["A = 1.0"]["mean_u"])
+        kutta["swimmer u0, A = 1.2 [BL/s]"] = _fmt(swimmer["A = 1.2"]["mean_u"])
+    if "fig3" in found:
+        kutta.update(_identification_rows(found["fig3"]["summary"]))
+    if "fig5" in found:
+        kutta.update(_learning_rows(found["fig5"]["summary"]))
+    if "fig678" in found:
+        evaluations = found["fig678"]["summary"]["evaluations"]
+        per_step = "reward_per_step"
+        kutta["reward per step on the swimmer, curriculum"] = ", ".join(
+            f"u_t = {u}: {_median_metric(evaluations, 'transfer-low', i, per_step)}"
+            for i, u in enumerate((0.8, 1.5, 2.5))
+        )
+        kutta["reward per step on the swimmer, direct RL"] = ", ".join(
+            f"u_t = {u}: {_median_metric(evaluations, 'direct', i, per_step)}"
+            for i, u in enumerate((0.8, 1.5, 2.5))
+        )
+    for key, paper in PAPER.items():
+        lines.append(f"| {key} | {paper} | {kutta.get(key, 'not run yet')} |")
+    lines += _detail_sections(found)
+    lines += ["", "## Costs", "", "| what | paper | kutta |", "|---|---|---|"]
+    for stage, record in found.items():
+        lines.append(f"| stage {stage} | - | {record['seconds']:.0f} s |")
+    for key, value in PAPER_COSTS.items():
+        lines.append(f"| {key} | {value} | see benchmarks/RESULTS.md |")
+    lines += ["", "## Figures", ""]
+    lines += [
+        f"- `{p.relative_to(out)}`"
+        for p in sorted(out.glob("*/**/*.png"))
+        if "checkpoints" not in p.parts
+    ]
+    path = out / "report.md"
+    write_text(path, "\n".join(lines) + "\n")
+    return path
+
+
+def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
+    lines: list[str] = []
+    if "fig2" in found:
+        lines += ["", "## Limit cycles (Fig. 2)", "", "| case | u0 |", "|---|---|"]
+        for case, u0 in found["fig2"]["summary"]["sleigh_u0"].items():
+            lines.append(f"| sleigh {case} (PAPER-NOTES 4: 0.794, 1.862) | {u0:.4f} |")
+        for case, cycle in found["fig2"]["summary"]["swimmer"].items():
+            lines.append(
+                f"| swimmer {case} | {cycle['mean_u']:.4f} (omega amplitude "
+                f"{cycle['omega_amplitude']:.3f}, period {cycle['period']:.3f}) |"
+            )
+    if "fig5" in found:
+        lines += [
+            "",
+            "## Trained surrogate policies (Fig. 5c/5d): mean u, |theta_e|",
+            "",
+            "| policy | u_t = 0.8 | u_t = 1.5 | u_t = 2.5 |",
+            "|---|---|---|---|",
+        ]
+        for name, metrics in found["fig5"]["summary"]["trained"].items():
+            cells = [f"{m['mean_u']:.3g}, {m['mean_abs_heading_error']:.3g} rad" for m in metrics]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "fig678" in found:
+        summary = found["fig678"]["summary"]
+        lines += [
+            "",
+            "## Swimmer policies (Fig. 6-8): reward per step, mean u, "
+            "low-frequency share of u's variance (burst-and-coast)",
+            "",
+            "| policy | u_t = 0.8 | u_t = 1.5 | u_t = 2.5 |",
+            "|---|---|---|---|",
+        ]
+        for name, metrics in summary["evaluations"].items():
+            burst = summary["burst_and_coast"][name]
+            cells = [
+                f"{m['reward_per_step']:.3g}, u {m['mean_u']:.3g}, lf {b:.2f}"
+                for m, b in zip(metrics, burst, strict=True)
+            ]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "fig9" in found:
+        lines += [
+            "",
+            "## Path tracking (Fig. 9)",
+            "",
+            "| path | mean / max cross-track [BL] | mean abs(u - u_ref) | completed |",
+            "|---|---|---|---|",
+        ]
+        for name, m in found["fig9"]["summary"].items():
+            lines.append(
+                f"| {name} | {m['mean_cross_track']:.3g} / {m['max_cross_track']:.3g} "
+                f"| {m['mean_speed_error']:.3g} | {m['fraction_completed']:.2f} |"
+            )
+    return lines

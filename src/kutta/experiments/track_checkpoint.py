@@ -1,0 +1,245 @@
+"""Path tracking with a trained actor: the paper's Fig. 9 from a checkpoint.
+
+:func:`track_checkpoint` loads a checkpoint's actor and tracks a path with it under pure
+pursuit (:func:`kutta.experiments.tracking_run.track`), recording the actor's raw output
+before the attenuation; :func:`write_tracking` writes the trajectory (npz and csv), the
+reference path, the Fig. 9 panels and ``metrics.json``; :func:`track_to_directory` does both
+from the command line's arguments (what ``kutta track`` and ``kutta reproduce`` call).
+
+The built-in paths are sized like the paper's Fig. 9 (its axes are not printed: kutta's
+choice, ``docs/tracking.md``). Each starts at the origin heading along +x, and each has
+a default piecewise-constant speed schedule that changes midway (the paper's "either
+increase or decrease midway during the simulation time").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Callable, Mapping
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from kutta import checks
+from kutta.agents.checkpoint import load_checkpoint
+from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
+from kutta.envs import SleighEnv
+from kutta.envs.swimmer_env import SwimmerEnv
+from kutta.envs.swimming_env import SwimmingEnv
+from kutta.envs.task import validate_target_speed
+from kutta.errors import ParameterError
+from kutta.experiments.tracking_run import SpeedSchedule, TrackingResult, track
+from kutta.fileio import save_npz, write_json, write_text
+from kutta.tracking import DEFAULT_SIGHT_HORIZON, Path
+
+#: Backends ``kutta track`` runs on.
+TRACKING_BACKENDS = ("swimmer", "sleigh")
+#: Default length of a tracking run [s] (the speed changes at its middle).
+DEFAULT_MAX_SECONDS = 200.0
+
+#: The built-in paths [BL]: a 300 BL line; a sinusoid of amplitude 10 BL and wavelength
+#: 100 BL over 300 BL; a circle of radius 30 BL, 1.5 laps (283 BL), counter-clockwise.
+BUILTIN_PATHS: dict[str, Callable[[], Path]] = {
+    "line": lambda: Path.line(length=300.0),
+    "sinusoid": lambda: Path.sinusoid(amplitude=10.0, wavelength=100.0, length=300.0),
+    "circle": lambda: Path.circle(
+        radius=30.0, center=(0.0, 30.0), start_angle=-math.pi / 2, turns=1.5
+    ),
+}
+#: Default speed schedules of the built-in paths (and of CSV paths: the line's) [s:BL/s].
+DEFAULT_SPEEDS = {"line": "0:1.0,100:1.5", "sinusoid": "0:1.5,100:1.0", "circle": "0:1.0,100:1.5"}
+
+#: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, rad, BL).
+TRAJECTORY_COLUMNS = ("t", "x", "y", "theta", "u", "omega", "raw_action", "torque",
+                      "u_reference", "theta_target", "cross_track")  # fmt: skip
+
+
+def resolve_path(name: str) -> tuple[str, Path]:
+    """``(label, path)`` of a built-in path name or a CSV file of points ``x,y`` [BL]."""
+    if name in BUILTIN_PATHS:
+        return name, BUILTIN_PATHS[name]()
+    file = FilePath(name)
+    if file.suffix.lower() != ".csv" and not file.is_file():
+        raise ParameterError(
+            f"--path {name!r} is neither a built-in path nor a file; allowed: "
+            f"{', '.join(BUILTIN_PATHS)} or a .csv file of x,y points"
+        )
+    return file.stem, Path.from_csv(file)
+
+
+def parse_speeds(spec: str) -> SpeedSchedule:
+    """The :class:`SpeedSchedule` of ``"t0:u0,t1:u1,..."``, each speed a valid u_t."""
+    try:
+        schedule = SpeedSchedule.parse(spec)
+        for speed in schedule.speeds:
+            validate_target_speed(speed)
+    except ParameterError as error:
+        raise ParameterError(f"--speeds {spec!r}: {error}") from None
+    return schedule
+
+
+def load_actor(checkpoint: str | os.PathLike[str]) -> StateDict:
+    """The actor's weights in a checkpoint directory (refused if missing)."""
+    directory = FilePath(checkpoint)
+    if not directory.is_dir():
+        raise ParameterError(f"checkpoint {directory} does not exist (or is not a directory)")
+    networks = load_checkpoint(directory).networks
+    if "actor" not in networks:
+        raise ParameterError(f"checkpoint {directory} holds no actor (roles: {sorted(networks)})")
+    return networks["actor"]
+
+
+class ActorPolicy:
+    """The deterministic actor as a tracking policy; keeps every raw output ``a``.
+
+    Args:
+        actor: the actor's state dict (``load_actor``).
+        torque_limit: ``tau_m``; the env action is ``tanh(a / tau_m)``.
+    """
+
+    def __init__(self, actor: StateDict, torque_limit: float) -> None:
+        self._layers = flatten(actor)
+        self._torque_limit = checks.positive("torque_limit", torque_limit)
+        self.raw_outputs: list[float] = []
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """(4,) float32 observation -> (1,) float64 env action in [-1, 1]."""
+        inputs = np.asarray(observation, dtype=np.float64).reshape(1, -1)
+        raw = float(numpy_forward(self._layers, inputs)[0, 0])
+        self.raw_outputs.append(raw)
+        return np.asarray(raw_to_env_action(np.array([raw]), self._torque_limit))
+
+
+def make_environment(
+    backend: str,
+    max_seconds: float,
+    sleigh_params: str = "low-speed",
+    swimmer_options: Mapping[str, Any] | None = None,
+) -> SwimmingEnv:
+    """The single-body environment of ``backend`` with episodes of ``max_seconds`` [s]."""
+    if backend not in TRACKING_BACKENDS:
+        raise ParameterError(
+            f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {backend!r}"
+        )
+    if backend == "sleigh":
+        return SleighEnv(params=sleigh_params, episode_seconds=max_seconds)
+    return SwimmerEnv(episode_seconds=max_seconds, **dict(swimmer_options or {}))
+
+
+def track_checkpoint(
+    checkpoint: str | os.PathLike[str],
+    path: Path,
+    schedule: SpeedSchedule,
+    backend: str = "swimmer",
+    sight_horizon: float = DEFAULT_SIGHT_HORIZON,
+    max_seconds: float = DEFAULT_MAX_SECONDS,
+    sleigh_params: str = "low-speed",
+    seed: int = 0,
+    swimmer_options: Mapping[str, Any] | None = None,
+) -> TrackingResult:
+    """Track ``path`` with the checkpoint's actor on ``backend`` (paper, Fig. 9).
+
+    Args:
+        checkpoint: checkpoint directory (e.g. ``RUN/checkpoints/best``).
+        path: the reference path (world frame [BL]).
+        schedule: the reference speed over time.
+        backend: ``"swimmer"`` or ``"sleigh"``.
+        sight_horizon: pure pursuit's d [BL] (the paper's 10).
+        max_seconds: longest run [s]; it stops earlier once the path's end is in sight.
+        sleigh_params: sleigh preset or .toml file (sleigh backend).
+        seed: seed of the environment's reset.
+        swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
+
+    Returns:
+        The trajectory, with the actor's raw outputs in ``raw_action``.
+    """
+    actor = load_actor(checkpoint)
+    for speed in schedule.speeds:
+        validate_target_speed(speed)
+    max_seconds = checks.positive("max_seconds", max_seconds)
+    env = make_environment(backend, max_seconds, sleigh_params, swimmer_options)
+    policy = ActorPolicy(actor, env.config.torque_limit)
+    result = track(env, policy, path, schedule, sight_horizon, max_seconds, seed)
+    env.close()
+    raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
+    return dataclasses.replace(result, raw_action=raw)
+
+
+def write_tracking(
+    result: TrackingResult,
+    path: Path,
+    out: str | os.PathLike[str],
+    name: str = "path",
+    details: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Write a tracking run into ``out``; return what ``metrics.json`` holds.
+
+    Files: ``trajectory.npz`` and ``trajectory.csv`` (:data:`TRAJECTORY_COLUMNS`),
+    ``path.csv`` (the reference; also ``reference_path`` in the npz), ``tracking.png``
+    (Fig. 9 panels), ``metrics.json`` (:meth:`TrackingResult.metrics` plus ``details``:
+    backend, schedule, ...).
+    """
+    from kutta.plotting.common import save_png
+    from kutta.plotting.tracking import TrackingCase, TrackingTrace, tracking_figure
+
+    directory = FilePath(out)
+    directory.mkdir(parents=True, exist_ok=True)
+    raw = result.raw_action if result.raw_action is not None else np.full(result.t.size, np.nan)
+    columns = np.column_stack((result.t, result.position, result.theta, result.u, result.omega,
+                               raw, result.torque, result.u_reference, result.theta_target,
+                               result.cross_track))  # fmt: skip
+    save_npz(directory / "trajectory.npz", reference_path=path.points,
+             **{name: columns[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)})  # fmt: skip
+    lines = [",".join(TRAJECTORY_COLUMNS)] + [",".join(repr(float(v)) for v in row)
+                                              for row in columns]  # fmt: skip
+    write_text(directory / "trajectory.csv", "\n".join(lines) + "\n")
+    path.to_csv(directory / "path.csv")
+    trace = TrackingTrace(str((details or {}).get("backend", "policy")), result.t,
+                          result.position, result.u, result.u_reference, result.torque,
+                          result.raw_action)  # fmt: skip
+    figure = tracking_figure([TrackingCase(name, path.points, [trace])])
+    save_png(figure, directory / "tracking.png")
+    report = {"path": name, "path_length": path.length, **dict(details or {}),
+              "metrics": result.metrics()}  # fmt: skip
+    write_json(directory / "metrics.json", report)
+    return report
+
+
+def track_to_directory(
+    checkpoint: str | os.PathLike[str],
+    path_name: str,
+    out: str | os.PathLike[str],
+    speeds: str | None = None,
+    backend: str = "swimmer",
+    sight_horizon: float = DEFAULT_SIGHT_HORIZON,
+    max_seconds: float = DEFAULT_MAX_SECONDS,
+    sleigh_params: str = "low-speed",
+    seed: int = 0,
+    swimmer_options: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """``kutta track`` as a function: validate everything, track, then write into ``out``.
+
+    ``path_name`` is a built-in path (:data:`BUILTIN_PATHS`) or a CSV file; ``speeds``
+    defaults to the path's :data:`DEFAULT_SPEEDS`. Bad input raises
+    :class:`~kutta.errors.ParameterError` before anything is written. Returns the
+    content of ``metrics.json``.
+    """
+    name, path = resolve_path(path_name)
+    spec = speeds if speeds is not None else DEFAULT_SPEEDS.get(name, DEFAULT_SPEEDS["line"])
+    schedule = parse_speeds(spec)
+    sight_horizon = checks.positive("--sight-horizon", sight_horizon)
+    max_seconds = checks.positive("--max-seconds", max_seconds)
+    if backend not in TRACKING_BACKENDS:
+        raise ParameterError(
+            f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {backend!r}"
+        )
+    load_actor(checkpoint)  # refuse a bad checkpoint before the (slow) run
+    result = track_checkpoint(checkpoint, path, schedule, backend, sight_horizon, max_seconds,
+                              sleigh_params, seed, swimmer_options)  # fmt: skip
+    details = {"checkpoint": str(checkpoint), "backend": backend, "speeds": spec,
+               "sight_horizon": sight_horizon, "max_seconds": max_seconds, "seed": seed,
+               **({"sleigh_params": sleigh_params} if backend == "sleigh" else {})}  # fmt: skip
+    return write_tracking(result, path, out, name, details)

@@ -1,0 +1,78 @@
+"""Tracking from a checkpoint: built-in paths, progress on closed paths, the swimmer."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FilePath
+
+import numpy as np
+import pytest
+
+from kutta.agents.checkpoint import Checkpoint, save_checkpoint
+from kutta.agents.networks import Actor
+from kutta.envs import SleighEnv
+from kutta.errors import ParameterError
+from kutta.experiments.track_checkpoint import (
+    BUILTIN_PATHS,
+    load_actor,
+    parse_speeds,
+    resolve_path,
+    track_checkpoint,
+)
+from kutta.experiments.tracking_run import SpeedSchedule, track
+from kutta.tracking import Path
+
+#: A spinning sleigh's centre stays this close to its start [BL] (measured 3.3 in 20 s).
+NEAR_START = 5.0
+
+
+def _spin(observation: np.ndarray) -> np.ndarray:
+    """A policy of constant torque: the body spins on the spot (its centre barely moves)."""
+    return np.full(1, 0.2)
+
+
+def test_builtin_paths_start_at_the_origin_along_x() -> None:
+    lengths = {name: make().length for name, make in BUILTIN_PATHS.items()}
+    assert lengths["line"] == pytest.approx(300.0)
+    assert lengths["circle"] == pytest.approx(1.5 * 2 * math.pi * 30.0, rel=1e-3)  # chords
+    for name in BUILTIN_PATHS:
+        _, path = resolve_path(name)
+        np.testing.assert_allclose(path.points[0], [0.0, 0.0], atol=1e-12)
+        assert path.points[1, 0] > 0.0
+
+
+def test_a_body_at_the_start_of_an_overlapping_circle_has_not_completed_it() -> None:
+    """The start of a path that overlaps itself (1.5 laps) is also a point of its second
+    lap: progress is sought near the pursuer's target, so a body spinning on the first
+    point has completed ~0 (the nearest-point projection alone can answer 2/3)."""
+    _, circle = resolve_path("circle")
+    result = track(SleighEnv(episode_seconds=20.0), _spin, circle, SpeedSchedule.parse("0:1"),
+                   sight_horizon=10.0, max_seconds=20.0)  # fmt: skip
+    assert np.max(np.hypot(*result.position.T)) < NEAR_START
+    assert result.completed * circle.length < NEAR_START
+
+
+def test_speeds_and_checkpoints_are_checked(tmp_path: FilePath) -> None:
+    assert parse_speeds("0:1.0,100:1.5").at(100.0) == 1.5
+    with pytest.raises(ParameterError, match="--speeds '0:11'"):
+        parse_speeds("0:11")
+    with pytest.raises(ParameterError, match="does not exist"):
+        load_actor(tmp_path / "nothing")
+    save_checkpoint(tmp_path / "critic-only", Checkpoint({"critic": {}}, {}))
+    with pytest.raises(ParameterError, match="holds no actor"):
+        load_actor(tmp_path / "critic-only")
+
+
+def test_swimmer_tracks_with_the_actor_and_records_raw_outputs(tmp_path: FilePath) -> None:
+    actor = Actor()
+    actor.initialise(np.random.default_rng(3))
+    save_checkpoint(tmp_path / "best", Checkpoint({"actor": actor.numpy_state()}, {}))
+    result = track_checkpoint(tmp_path / "best", Path.line(length=50.0),
+                              SpeedSchedule.parse("0:1.0"), backend="swimmer",
+                              max_seconds=1.0)  # fmt: skip
+    assert result.t.shape == (10,)
+    assert result.raw_action is not None
+    assert result.raw_action.shape == (10,)
+    # float32 env action: tau = 4 tanh(a / 4) to single precision.
+    np.testing.assert_allclose(result.torque, 4.0 * np.tanh(result.raw_action / 4.0), atol=1e-6)
+    assert np.all(np.isfinite(result.u))
