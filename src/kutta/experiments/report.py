@@ -157,8 +157,10 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
     lines: list[str] = []
     if "fig2" in found:
         lines += ["", "## Limit cycles (Fig. 2)", "", "| case | u0 |", "|---|---|"]
+        expected = {"low-speed, A = 1.0": "0.794", "high-speed, A = 1.2": "1.862"}
         for case, u0 in found["fig2"]["summary"]["sleigh_u0"].items():
-            lines.append(f"| sleigh {case} (PAPER-NOTES 4: 0.794, 1.862) | {u0:.4f} |")
+            note = expected.get(case, "-")
+            lines.append(f"| sleigh {case} (PAPER-NOTES 4: {note}) | {u0:.4f} |")
         for case, cycle in found["fig2"]["summary"]["swimmer"].items():
             lines.append(
                 f"| swimmer {case} | {cycle['mean_u']:.4f} (omega amplitude "
