@@ -139,3 +139,27 @@ class TaskRunner:
         return checks.finite_array(
             "initial_state (u, omega, x, y, theta)", array, (size, STATE_SIZE)
         )
+
+
+class RunnerAccess:
+    """What the single and the vector environment expose of their :class:`TaskRunner`."""
+
+    _runner: TaskRunner
+
+    @property
+    def backend(self) -> Backend:
+        """The dynamics backend."""
+        return self._runner.backend
+
+    @property
+    def u_target_range(self) -> tuple[float, float]:
+        """(low, high) of the uniform draw of u_t at reset; settable (the curriculum)."""
+        return self._runner.u_target_range
+
+    @u_target_range.setter
+    def u_target_range(self, value: tuple[float, float]) -> None:
+        self._runner.u_target_range = value
+
+    def set_u_target_range(self, low: float, high: float) -> None:
+        """Set ``u_target_range``; reachable as ``envs.call("set_u_target_range", low, high)``."""
+        self.u_target_range = (low, high)

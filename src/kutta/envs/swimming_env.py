@@ -9,14 +9,14 @@ import numpy as np
 from gymnasium import spaces
 
 from kutta.envs.backend import Backend
-from kutta.envs.runner import TaskRunner
+from kutta.envs.runner import RunnerAccess, TaskRunner
 from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
 from kutta.errors import ParameterError
 
 RENDER_MODES = ("rgb_array",)
 
 
-class SwimmingEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
     """The task of :mod:`kutta.envs.task` for one body; subclasses choose the backend.
 
     ``set_targets`` changes u_t and theta_target mid-episode (used for path tracking);
@@ -43,24 +43,6 @@ class SwimmingEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.observation_space = spaces.Box(OBSERVATION_LOW, OBSERVATION_HIGH, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._track: list[tuple[float, float]] = []
-
-    @property
-    def backend(self) -> Backend:
-        """The dynamics backend."""
-        return self._runner.backend
-
-    @property
-    def u_target_range(self) -> tuple[float, float]:
-        """(low, high) of the uniform draw of u_t at reset when no option gives it."""
-        return self._runner.u_target_range
-
-    @u_target_range.setter
-    def u_target_range(self, value: tuple[float, float]) -> None:
-        self._runner.u_target_range = value
-
-    def set_u_target_range(self, low: float, high: float) -> None:
-        """Set ``u_target_range``; reachable as ``envs.call("set_u_target_range", low, high)``."""
-        self.u_target_range = (low, high)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -18,12 +18,14 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from kutta.envs.backend import Backend, SleighBackend
-from kutta.envs.runner import TaskRunner
+from kutta.envs.runner import RunnerAccess, TaskRunner
 from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
 
-class SwimmingVectorEnv(gymnasium.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
+class SwimmingVectorEnv(
+    RunnerAccess, gymnasium.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]
+):
     """The swimming task for a batch backend of B bodies (all episodes in lock step)."""
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
@@ -40,24 +42,6 @@ class SwimmingVectorEnv(gymnasium.vector.VectorEnv[np.ndarray, np.ndarray, np.nd
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._needs_reset = False
         self._rng = np.random.default_rng()
-
-    @property
-    def backend(self) -> Backend:
-        """The batch dynamics backend."""
-        return self._runner.backend
-
-    @property
-    def u_target_range(self) -> tuple[float, float]:
-        """(low, high) of the uniform draw of u_t at reset; settable (the curriculum)."""
-        return self._runner.u_target_range
-
-    @u_target_range.setter
-    def u_target_range(self, value: tuple[float, float]) -> None:
-        self._runner.u_target_range = value
-
-    def set_u_target_range(self, low: float, high: float) -> None:
-        """Set ``u_target_range``; reachable as ``envs.call("set_u_target_range", low, high)``."""
-        self.u_target_range = (low, high)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
