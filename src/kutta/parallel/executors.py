@@ -61,6 +61,8 @@ class InProcessExecutor(Executor):
                 try:
                     results.append(function(item))
                     break
+                except ParameterError:
+                    raise  # refused input fails the same way every time: report it as it is
                 except KuttaError as error:
                     if attempt == self.retries:
                         raise WorkerError(_failure(index, attempt + 1, error)) from error
@@ -116,6 +118,9 @@ class ProcessPoolExecutor(Executor):
                     continue
                 except BrokenProcessPool as error:
                     broken, last = True, error
+                except ParameterError:
+                    self._discard_pool(wait=True)
+                    raise  # refused input fails the same way every time: report it as it is
                 except Exception as error:  # reported with the item below
                     last = error
                 attempts[index] += 1

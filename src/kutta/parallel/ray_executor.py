@@ -66,6 +66,8 @@ class RayExecutor(Executor):
                     self._ray.cancel(pending)
                 cause = getattr(error, "cause", None)  # RayTaskError wraps the task's own error
                 original = cause if isinstance(cause, BaseException) else error
+                if isinstance(original, ParameterError):
+                    raise original from error
                 raise WorkerError(_failure(index, self.retries + 1, original)) from error
         return results
 

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from workers import die_once, fail_in_simulation, refuse_input, seeded_draws
 
-from kutta.errors import ParameterError, SimulationError
+from kutta.errors import ParameterError
 from kutta.parallel import (
     InProcessExecutor,
     ProcessPoolExecutor,
@@ -21,28 +22,9 @@ def square_with_pid(value: int) -> tuple[int, int]:
     return value * value, os.getpid()
 
 
-def seeded_draws(seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).normal(size=5)
-
-
-def die_once(item: tuple[int, str]) -> int:
-    """Kill the worker process the first time item 2 runs (a marker file remembers)."""
-    value, marker = item
-    if value == 2 and not Path(marker).exists():
-        Path(marker).write_text("died")
-        os._exit(1)
-    return value * 10
-
-
 def always_die(value: int) -> int:
     if value == 1:
         os._exit(3)
-    return value
-
-
-def fail_in_simulation(value: int) -> int:
-    if value == 1:
-        raise SimulationError("residual 1e-3 over tolerance at step 17")
     return value
 
 
@@ -126,3 +108,13 @@ def test_pool_workers_run_their_warm_up_before_any_item() -> None:
         assert pool.map(report_warm, list(range(6))) == [True] * 6
     with ProcessPoolExecutor(workers=1) as pool:
         assert pool.map(report_warm, [0]) == [False]
+
+
+def test_refused_input_is_reported_as_it_is_without_retries() -> None:
+    with pytest.raises(ParameterError, match=r"u_target must lie within"):
+        InProcessExecutor(retries=2).map(refuse_input, [0, 1])
+    with (
+        ProcessPoolExecutor(workers=2, retries=2) as pool,
+        pytest.raises(ParameterError, match=r"u_target must lie within"),
+    ):
+        pool.map(refuse_input, [0, 1, 2])

@@ -2,41 +2,22 @@
 
 from __future__ import annotations
 
-import os
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+import workers
+from workers import die_once, fail_in_simulation, seeded_draws
 
-from kutta.errors import SimulationError
 from kutta.parallel import InProcessExecutor, WorkerError, make_executor
 
 ray = pytest.importorskip("ray")
 
 pytestmark = pytest.mark.ray
 
-# Ray workers do not see the tests' directory: ship this module's functions by value.
-ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
-
-
-def seeded_draws(seed: int) -> np.ndarray:
-    return np.random.default_rng(seed).normal(size=5)
-
-
-def die_once(item: tuple[int, str]) -> int:
-    value, marker = item
-    if value == 2 and not Path(marker).exists():
-        Path(marker).write_text("died")
-        os._exit(1)
-    return value * 10
-
-
-def fail_in_simulation(value: int) -> int:
-    if value == 1:
-        raise SimulationError("residual 1e-3 over tolerance at step 17")
-    return value
+# Ray workers do not see the tests' directory: ship the test functions by value.
+ray.cloudpickle.register_pickle_by_value(workers)
 
 
 @pytest.fixture(scope="module")
