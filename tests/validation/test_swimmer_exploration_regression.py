@@ -1,12 +1,11 @@
-"""A swimmer episode from a real transfer run whose body-fluid iteration fails (open bug).
+"""A swimmer episode from a real transfer run whose body-fluid iteration used to fail.
 
 During fine-tuning on the swimmer (transfer from kutta's low-speed surrogate, seed 1,
-iteration 126 of a 150-trajectory run), step 323 of an exploratory episode stops with
-"added-mass iteration did not converge in 30 iterations, velocity residual 2.9e-3". A
-fresh finite-difference Jacobian does not rescue it (residual 1.6e-2), so the step's
-nonlinear system itself is hard there. ``tests/data/swimmer_newton_failure.npz`` holds
-that run's actor and episode (seed, u_t, exploration deviation). The test is a strict
-xfail: when the swimmer handles the episode, it passes and the marker must go.
+iteration 126 of a 150-trajectory run), step 323 of an exploratory episode stopped with
+"added-mass iteration did not converge in 30 iterations, velocity residual 2.9e-3"; a
+fresh finite-difference Jacobian did not rescue it (residual 1.6e-2). A failed solver step
+is now retried as two half steps (up to three halvings). ``tests/data/
+swimmer_newton_failure.npz`` holds that run's actor and episode (seed, u_t, deviation).
 """
 
 from __future__ import annotations
@@ -18,14 +17,12 @@ import pytest
 
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
-from kutta.errors import SimulationError
 from kutta.fileio import load_npz
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "swimmer_newton_failure.npz"
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=SimulationError, reason="open: Newton fails at step 323")
 def test_the_recorded_exploratory_episode_completes() -> None:
     data = load_npz(DATA)
     actor = {

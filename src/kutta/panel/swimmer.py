@@ -42,6 +42,8 @@ from kutta.panel.wake import rotation, to_world
 FOILS = ("naca0018", "joukowski")
 #: Largest Newton iterations per step before the step is refused.
 _FD_STEP = 1e-7
+#: Times a solver step whose body-fluid iteration fails is halved before giving up.
+_MAX_HALVINGS = 3
 
 
 def default_geometry(foil: str = "naca0018", panels: int = 100) -> Contour:
@@ -251,7 +253,24 @@ class Swimmer:
         tau = checks.finite("torque", torque)
         h = self.control_dt / self.substeps
         for _ in range(self.substeps):
+            self._refined_substep(tau, h, _MAX_HALVINGS)
+
+    def _refined_substep(self, tau: float, h: float, halvings: int) -> None:
+        """One solver step of ``h``; if its body-fluid iteration fails, two of ``h / 2``.
+
+        A failed step changes nothing (its state is committed only once it converged), so
+        it can be retried with a smaller step, down to ``h / 2**halvings``; the error of
+        the last attempt is raised if even that fails.
+        """
+        try:
             self._substep(tau, h)
+        except SimulationError:
+            if halvings == 0:
+                raise
+            self._jacobian = None  # the step size is part of the Jacobian
+            for _ in range(2):
+                self._refined_substep(tau, h / 2.0, halvings - 1)
+            self._jacobian = None
 
     def _predict_pose(self, h: float) -> tuple[np.ndarray, float]:
         rate = np.append(rotation(self._heading) @ self._velocity[:2], self._velocity[2])

@@ -97,3 +97,31 @@ def test_invalid_swimmer_params_are_refused(field: str, value: object) -> None:
 def test_geometry_without_a_trailing_edge_is_refused() -> None:
     with pytest.raises(ParameterError, match="trailing edge"):
         Swimmer(geometry=geometry.ellipse())
+
+
+def test_a_failed_solver_step_is_retried_as_two_half_steps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A step of 0.1 s that does not converge becomes two of 0.05 s; time still advances."""
+    from kutta.errors import SimulationError
+    from kutta.panel.swimmer import Swimmer
+
+    swimmer = Swimmer()
+    real = swimmer._substep
+    steps: list[float] = []
+
+    def fails_at_full_size(tau: float, h: float) -> None:
+        steps.append(h)
+        if h > 0.075:
+            raise SimulationError("step 1: added-mass iteration did not converge")
+        real(tau, h)
+
+    monkeypatch.setattr(swimmer, "_substep", fails_at_full_size)
+    swimmer.step(1.0)
+    assert steps == [0.1, 0.05, 0.05]
+    assert swimmer.time == pytest.approx(0.1)
+
+    def always_fails(tau: float, h: float) -> None:
+        raise SimulationError("step 1: added-mass iteration did not converge")
+
+    monkeypatch.setattr(swimmer, "_substep", always_fails)
+    with pytest.raises(SimulationError, match="did not converge"):
+        swimmer.step(1.0)
