@@ -119,12 +119,16 @@ def _surrogate_jobs(context: Context) -> dict[str, TrainJob]:
     return jobs
 
 
-def surrogate(context: Context) -> dict[str, Any]:
-    """DPG on the fitted surrogates: pre-trained and randomly initialised (Fig. 5a/5b)."""
-    context.directory("surrogate")
-    jobs = _surrogate_jobs(context)
+def _run_jobs(context: Context, stage: str, jobs: dict[str, TrainJob]) -> dict[str, Any]:
+    """Run a stage's named training jobs side by side; their results by name."""
+    context.directory(stage)
     results = run_all(list(jobs.values()), context.executor)
     return dict(zip(jobs, results, strict=True))
+
+
+def surrogate(context: Context) -> dict[str, Any]:
+    """DPG on the fitted surrogates: pre-trained and randomly initialised (Fig. 5a/5b)."""
+    return _run_jobs(context, "surrogate", _surrogate_jobs(context))
 
 
 def _curve_summary(run_dirs: list[str], column: str) -> dict[str, Any]:
@@ -222,10 +226,7 @@ def _swimmer_jobs(context: Context) -> dict[str, TrainJob]:
 
 def swimmer(context: Context) -> dict[str, Any]:
     """Fine-tuning on the swimmer from both surrogates, and direct RL on the swimmer."""
-    context.directory("swimmer")
-    jobs = _swimmer_jobs(context)
-    results = run_all(list(jobs.values()), context.executor)
-    return dict(zip(jobs, results, strict=True))
+    return _run_jobs(context, "swimmer", _swimmer_jobs(context))
 
 
 def _low_frequency_fraction(trace: Any, transient: float) -> float:

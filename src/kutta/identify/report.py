@@ -60,7 +60,8 @@ def fit_report(
             raise ParameterError(f"{path}: the transitions are not one run; Fig. 3 needs one")
     results = [fit_dataset(data, method) for data in datasets]
 
-    from kutta.plotting.identify import figure_png, limit_cycle_figure, vector_field_figure
+    from kutta.plotting.common import png_bytes
+    from kutta.plotting.identify import limit_cycle_figure, vector_field_figure
 
     panels = [_figure_panels(data, result) for data, result in zip(datasets, results, strict=True)]
     fits = [
@@ -75,8 +76,8 @@ def fit_report(
         results=results,
         fits=fits,
         parameter_files=files,
-        fig3a=figure_png(limit_cycle_figure([cycle for cycle, _ in panels])),
-        fig3b=figure_png(vector_field_figure([field for _, field in panels])),
+        fig3a=png_bytes(limit_cycle_figure([cycle for cycle, _ in panels]), tight=False),
+        fig3b=png_bytes(vector_field_figure([field for _, field in panels]), tight=False),
         method=method,
     )
 

@@ -15,12 +15,17 @@ from kutta.fileio import write_bytes
 FIGURE_DPI = 150
 
 
-def save_png(figure: Figure, path: str | os.PathLike[str]) -> None:
-    """Render ``figure`` to PNG and write it to ``path`` atomically."""
+def png_bytes(figure: Figure, tight: bool = True) -> bytes:
+    """``figure`` rendered as PNG (Agg); ``tight`` crops it to what is drawn."""
     FigureCanvasAgg(figure)
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=FIGURE_DPI, bbox_inches="tight")
-    write_bytes(path, buffer.getvalue())
+    figure.savefig(buffer, format="png", dpi=FIGURE_DPI, bbox_inches="tight" if tight else None)
+    return buffer.getvalue()
+
+
+def save_png(figure: Figure, path: str | os.PathLike[str]) -> None:
+    """Render ``figure`` to PNG and write it to ``path`` atomically."""
+    write_bytes(path, png_bytes(figure))
 
 
 def moving_average(values: np.ndarray, samples: int) -> np.ndarray:

@@ -5,20 +5,17 @@ swimmer, blue) and of the fitted sleigh (red), one panel per forcing amplitude. 
 the vector field ``(du/dt, domega/dt)`` of both along the cycle, against time.
 
 The functions build :class:`matplotlib.figure.Figure` objects directly (no pyplot, no
-backend selection) and :func:`save_figure` writes them atomically.
+backend selection); :func:`kutta.plotting.common.png_bytes` renders them.
 """
 
 from __future__ import annotations
 
-import io
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from kutta import fileio
 from kutta.errors import ParameterError
 
 #: Colours of the paper's Fig. 3: the swimmer (data) blue, the surrogate red.
@@ -116,15 +113,3 @@ def vector_field_figure(panels: Sequence[VectorFieldPanel]) -> Figure:
         top.set_title(panel.title)
         top.legend(loc="best")
     return figure
-
-
-def figure_png(figure: Figure, dpi: int = 150) -> bytes:
-    """The figure rendered as PNG bytes (Agg, through ``savefig`` on a buffer)."""
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=dpi)
-    return buffer.getvalue()
-
-
-def save_figure(figure: Figure, path: str | os.PathLike[str], dpi: int = 150) -> None:
-    """Write the figure as PNG to ``path`` atomically."""
-    fileio.write_bytes(path, figure_png(figure, dpi))
