@@ -79,3 +79,11 @@ def test_every_command_has_help() -> None:
         help_result = runner.invoke(app, [name, "--help"])
         assert help_result.exit_code == 0, name
         assert "--help" in help_result.output
+
+
+def test_help_keeps_units_in_brackets() -> None:
+    # Rich markup would read "[s]" as a style tag and print "Simulated time ."
+    result = runner.invoke(app, ["swim", "--help"])
+    assert result.exit_code == 0
+    assert "Simulated time [s]." in result.output
+    assert "(default: every core)" in runner.invoke(app, ["train", "--help"]).output

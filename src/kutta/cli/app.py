@@ -21,6 +21,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Plain help: Rich markup would eat the units in brackets ([s], [deg], [BL]).
+    rich_markup_mode=None,
 )
 
 P = ParamSpec("P")
@@ -79,7 +81,7 @@ ExecutorOption = Annotated[
         "several), inprocess, process, or ray.",
     ),
 ]
-WorkersOption = Annotated[int | None, typer.Option(help="Parallel workers [default: every core].")]
+WorkersOption = Annotated[int | None, typer.Option(help="Parallel workers (default: every core).")]
 AddressOption = Annotated[
     str | None,
     typer.Option(help="Ray only: address of a running cluster (`ray start --head`)."),
