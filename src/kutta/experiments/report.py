@@ -1,7 +1,8 @@
 """``report.md`` of ``kutta reproduce``: each of the paper's numbers beside kutta's.
 
-Reads only the stages' ``stage.json`` summaries, so the report can be rewritten at any
-time from a (partial) reproduction; a stage not yet run shows as such.
+Reads the stages' ``stage.json`` summaries and the training runs' ``metrics.csv`` (for their
+wall times), so the report can be rewritten at any time from a (partial) reproduction; a
+stage not yet run shows as such.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from kutta._version import __version__
+from kutta.experiments.training_jobs import read_metrics
 from kutta.fileio import write_text
 
 if TYPE_CHECKING:
@@ -37,6 +39,8 @@ PAPER_COSTS = {
     "1000 DPG updates": "16.1 min",
     "10 sleigh trajectories": "6.1 s",
     "fluid stage (150 trajectories, 7500 updates)": "about 16 h",
+    "surrogate DPG run (3000 iterations, 30000 updates)": "not given (about 8 h at 16.1 min "
+    "per 1000 updates)",
 }
 
 
@@ -100,13 +104,7 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
     lines = [
         "# kutta reproduction of Rodwell & Tallapragada (2023)",
         "",
-        f"kutta {__version__}, budget **{budget.name}**"
-        + (
-            " (reduced budgets: numbers are indicative, not the paper's protocol)"
-            if budget.name == "quick"
-            else " (the paper's budgets)"
-        )
-        + ".",
+        f"kutta {__version__}, budget **{budget.name}** ({_budget_note(budget.name)}).",
         f"Budget: {json.dumps(budget.as_dict())}.",
         "",
         "## The paper's numbers beside kutta's",
@@ -140,8 +138,9 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
     lines += ["", "## Costs", "", "| what | paper | kutta |", "|---|---|---|"]
     for stage, record in found.items():
         lines.append(f"| stage {stage} | - | {record['seconds']:.0f} s |")
+    measured = _run_costs(out, found)
     for key, value in PAPER_COSTS.items():
-        lines.append(f"| {key} | {value} | see benchmarks/RESULTS.md |")
+        lines.append(f"| {key} | {value} | {measured.get(key, 'see benchmarks/RESULTS.md')} |")
     lines += ["", "## Figures", ""]
     lines += [
         f"- `{p.relative_to(out)}`"
@@ -151,6 +150,56 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
     path = out / "report.md"
     write_text(path, "\n".join(lines) + "\n")
     return path
+
+
+def _budget_note(name: str) -> str:
+    if name == "quick":
+        return "reduced budgets: numbers are indicative, not the paper's protocol"
+    if name == "full":
+        return "the paper's budgets"
+    return "a custom budget, given below"
+
+
+def _elapsed(run_dir: Path) -> float | None:
+    """Wall time of a training run [s]: its last ``elapsed_seconds``, or None if unreadable."""
+    try:
+        _, elapsed = read_metrics(run_dir, "elapsed_seconds")
+    except (OSError, KeyError, ValueError):
+        return None
+    return float(elapsed[-1]) if elapsed.size else None
+
+
+def _spread(values: Sequence[float], unit: str = "", spec: str = ".3g") -> str:
+    """``median [min, max]`` (just the value for one), each formatted with ``spec``."""
+    median = f"{statistics.median(values):{spec}}"
+    if len(values) == 1:
+        return median + unit
+    return f"{median} [{min(values):{spec}}, {max(values):{spec}}]{unit}"
+
+
+def _run_costs(out: Path, found: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """The run's own wall times beside the paper's costs, where it has the same unit of work."""
+    costs: dict[str, str] = {}
+    for stage, prefix, key, unit in (
+        ("surrogate", "low-", "surrogate DPG run (3000 iterations, 30000 updates)", "iterations"),
+        ("swimmer", "transfer-", "fluid stage (150 trajectories, 7500 updates)", "trajectories"),
+    ):
+        if stage not in found:
+            continue
+        runs = [
+            (name, record)
+            for name, record in found[stage]["summary"].items()
+            if name.startswith(prefix)
+        ]
+        minutes = [t / 60 for t in (_elapsed(out / stage / name) for name, _ in runs) if t]
+        if not minutes:
+            continue
+        sizes = sorted({record["iterations"] for _, record in runs if "iterations" in record})
+        costs[key] = (
+            f"{_spread(minutes, ' min')} per run ({unit}: {', '.join(map(str, sizes))}; "
+            "runs side by side on the executor's workers)"
+        )
+    return costs
 
 
 def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
@@ -197,14 +246,24 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
     if "fig9" in found:
         lines += [
             "",
-            "## Path tracking (Fig. 9)",
+            "## Path tracking (Fig. 9): median [range] over the fine-tuned policies' seeds",
             "",
-            "| path | mean / max cross-track [BL] | mean abs(u - u_ref) | completed |",
-            "|---|---|---|---|",
+            "| path | mean cross-track [BL] | max cross-track [BL] | mean abs(u - u_ref) "
+            "[BL/s] | mean u - u_ref [BL/s] | completed |",
+            "|---|---|---|---|---|---|",
         ]
-        for name, m in found["fig9"]["summary"].items():
-            lines.append(
-                f"| {name} | {m['mean_cross_track']:.3g} / {m['max_cross_track']:.3g} "
-                f"| {m['mean_speed_error']:.3g} | {m['fraction_completed']:.2f} |"
-            )
+        for name, per_seed in found["fig9"]["summary"].items():
+            if "mean_cross_track" in per_seed:  # an older summary: seed 0 only
+                per_seed = {"s0": per_seed}
+            cells = [
+                _spread([m[key] for m in per_seed.values()], spec=spec)
+                for key, spec in (
+                    ("mean_cross_track", ".3g"),
+                    ("max_cross_track", ".3g"),
+                    ("mean_speed_error", ".3g"),
+                    ("mean_speed_bias", ".2f"),
+                    ("fraction_completed", ".2f"),
+                )
+            ]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines

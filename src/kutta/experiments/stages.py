@@ -291,21 +291,27 @@ def fig678(context: Context) -> dict[str, Any]:
 
 
 def fig9(context: Context) -> dict[str, Any]:
-    """Path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer (Fig. 9)."""
+    """Path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer (Fig. 9).
+
+    Every seed's fine-tuned low-speed policy tracks the three paths; seed 0's runs are in
+    ``fig9/PATH``, the others' in ``fig9/sSEED/PATH``. The summary maps each path to the
+    metrics of every seed (``{path: {"s0": metrics, ...}}``).
+    """
     from kutta.experiments.track_checkpoint import BUILTIN_PATHS, track_to_directory
 
     directory = context.directory("fig9")
-    checkpoint = context.out / "swimmer" / "transfer-low-s0" / "checkpoints" / "best"
-    summary: dict[str, Any] = {}
-    for name in BUILTIN_PATHS:
-        record = track_to_directory(
-            checkpoint,
-            name,
-            directory / name,
-            backend="swimmer",
-            max_seconds=context.budget.tracking_seconds,
-        )
-        summary[name] = record["metrics"]
+    summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
+    for seed in range(context.budget.seeds):
+        run = context.out / "swimmer" / f"transfer-low-s{seed}"
+        for name in BUILTIN_PATHS:
+            record = track_to_directory(
+                run / "checkpoints" / "best",
+                name,
+                directory / name if seed == 0 else directory / f"s{seed}" / name,
+                backend="swimmer",
+                max_seconds=context.budget.tracking_seconds,
+            )
+            summary[name][f"s{seed}"] = record["metrics"]
     return summary
 
 
