@@ -63,3 +63,23 @@ def test_override_values_are_toml() -> None:
     assert parse_override("dpg.alpha=0.5") == ("dpg.alpha", 0.5)
     assert parse_override("init.checkpoint=runs/x") == ("init.checkpoint", "runs/x")
     assert parse_override("curriculum.lows=[1, 2]") == ("curriculum.lows", [1, 2])
+
+
+def test_every_shipped_config_loads_for_its_stage() -> None:
+    import tomllib
+    from dataclasses import replace
+    from pathlib import Path
+
+    from kutta.agents.config import load_config
+
+    directory = Path(__file__).resolve().parents[3] / "configs"
+    files = sorted(directory.glob("*.toml"))
+    assert len(files) >= 10
+    for file in files:
+        stage = tomllib.loads(file.read_text(encoding="utf-8"))["stage"]
+        config = load_config(stage, file)
+        if file.name == "transfer-heading-curriculum.toml":
+            # The paper's transfer with the heading curriculum on: nothing else differs.
+            plain = load_config("transfer", directory / "transfer.toml")
+            assert config.heading_curriculum.enabled
+            assert replace(config, heading_curriculum=plain.heading_curriculum) == plain
