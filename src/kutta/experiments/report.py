@@ -62,10 +62,7 @@ def _fmt(value: Any, digits: int = 3) -> str:
 def _median_metric(evaluations: dict[str, Any], prefix: str, index: int, key: str) -> str:
     values = [runs[index][key] for name, runs in evaluations.items() if name.startswith(prefix)]
     values = [v for v in values if v is not None]
-    if not values:
-        return "-"
-    spread = f" [{min(values):.3g}, {max(values):.3g}]" if len(values) > 1 else ""
-    return f"{statistics.median(values):.3g}{spread}"
+    return _spread(values) if values else "-"
 
 
 def _identification_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
@@ -85,12 +82,10 @@ def _learning_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     rows = []
     for init, label in (("pretrain", "pre-trained"), ("random", "random init")):
         curve = summary["curves"][f"{init}, u_t = 0.8"]
-        finals = curve["final"]
-        spread = f" [{min(finals):.0f}, {max(finals):.0f}]" if len(finals) > 1 else ""
         rows.append(
             (
                 f"epoch reward at u_t = 0.8, {label}",
-                f"{curve['median_final']:.0f}{spread}; within 10 % of it from iteration "
+                f"{_spread(curve['final'], spec='.0f')}; within 10 % of it from iteration "
                 f"{curve['first_within_10_percent']}",
             )
         )
