@@ -6,6 +6,7 @@ import functools
 import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, ParamSpec, TypeVar
 
 import typer
@@ -82,6 +83,9 @@ ExecutorOption = Annotated[
     ),
 ]
 WorkersOption = Annotated[int | None, typer.Option(help="Parallel workers (default: every core).")]
+CheckpointArgument = Annotated[
+    Path, typer.Argument(help="Checkpoint directory (e.g. RUN/checkpoints/best).")
+]
 AddressOption = Annotated[
     str | None,
     typer.Option(help="Ray only: address of a running cluster (`ray start --head`)."),

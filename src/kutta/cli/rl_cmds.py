@@ -12,6 +12,7 @@ import typer
 from kutta import checks
 from kutta.cli.app import (
     AddressOption,
+    CheckpointArgument,
     ExecutorOption,
     WorkersOption,
     app,
@@ -74,9 +75,7 @@ def train(
 @app.command()
 @reports_errors
 def evaluate(
-    checkpoint: Annotated[
-        Path, typer.Argument(help="Checkpoint directory (e.g. RUN/checkpoints/best).")
-    ],
+    checkpoint: CheckpointArgument,
     out: Annotated[Path, typer.Option(help="Directory for the figures and metrics.")],
     backend: Annotated[str, typer.Option(help="sleigh or swimmer.")] = "sleigh",
     u_target: Annotated[

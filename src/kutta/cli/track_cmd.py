@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from kutta.cli.app import app, print_json, reports_errors
+from kutta.cli.app import CheckpointArgument, app, print_json, reports_errors
 
 _PATH_HELP = ("line, sinusoid, circle (sized like the paper's Fig. 9; docs/tracking.md) or a "
               "CSV file of x,y points in BL.")  # fmt: skip
@@ -18,9 +18,7 @@ _SPEEDS_HELP = ("Piecewise-constant reference speed TIME:SPEED,... in seconds an
 @app.command()
 @reports_errors
 def track(
-    checkpoint: Annotated[
-        Path, typer.Argument(help="Checkpoint directory (e.g. RUN/checkpoints/best).")
-    ],
+    checkpoint: CheckpointArgument,
     out: Annotated[Path, typer.Option(help="Directory for trajectory, figure and metrics.")],
     path: Annotated[str, typer.Option("--path", help=_PATH_HELP)] = "line",
     speeds: Annotated[str | None, typer.Option(help=_SPEEDS_HELP)] = None,
