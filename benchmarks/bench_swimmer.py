@@ -46,8 +46,7 @@ def step_cost(panels: int, wake_sizes: tuple[int, ...]) -> list[tuple[int, float
 
 def prescribed_seconds() -> float:
     """1000 steps of a heaving and pitching NACA 0018 (100 panels) in a uniform stream."""
-    motion = HarmonicMotion(1.0, 0.0, heave_amplitude=0.25, pitch_amplitude=0.35,
-                            frequency=2.0)  # fmt: skip
+    motion = HarmonicMotion(1.0, 0.0, heave_amplitude=0.25, pitch_amplitude=0.35, frequency=2.0)
     started = time.perf_counter()
     simulate_prescribed(geometry.naca_symmetric(0.18, 100), motion, 50.0, 0.05)
     return time.perf_counter() - started
@@ -58,8 +57,7 @@ def main() -> None:
     print(f"numba warm-up (compile or cache load): {warm:.2f} s")
     runs = trajectory_seconds()
     print("\n100 s free-swimming trajectory (1000 steps of 0.1 s, 100 panels, full wake)")
-    print(f"  seconds: {', '.join(f'{r:.3f}' for r in runs)}  (best {min(runs):.3f}; "
-          f"paper 329 s)")  # fmt: skip
+    print(f"  seconds: {', '.join(f'{r:.3f}' for r in runs)}  (best {min(runs):.3f}; paper 329 s)")
     print("\nseconds per step against wake size M and panel count N")
     print(f"  {'N':>5} {'M':>6} {'ms/step':>9}")
     for panels in (100, 200):

@@ -64,8 +64,9 @@ def test_thousand_steps_of_exploration_torques_stay_finite(seed: int) -> None:
     rng = np.random.default_rng(seed)
     steps = 1000
     # RL exploration: epsilon-greedy draws of sd 3 through 4 tanh(a / 4), noise of 0.2
-    raw = np.where(rng.random(steps) < 0.2, rng.normal(0.0, 3.0, steps),
-                   2.0 * np.sin(0.1 * np.arange(steps)))  # fmt: skip
+    raw = np.where(
+        rng.random(steps) < 0.2, rng.normal(0.0, 3.0, steps), 2.0 * np.sin(0.1 * np.arange(steps))
+    )
     torques = np.clip(4.0 * np.tanh(raw / 4.0) + rng.normal(0.0, 0.2, steps), -4.0, 4.0)
     swimmer = Swimmer()
     for torque in torques:

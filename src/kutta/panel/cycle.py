@@ -52,8 +52,9 @@ def _harmonic(t: np.ndarray, values: np.ndarray, frequency: float) -> complex:
     return complex(coefficients[1], -coefficients[2])
 
 
-def cycle_shape(t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float,
-                frequency: float = 1.0) -> CycleShape:  # fmt: skip
+def cycle_shape(
+    t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float, frequency: float = 1.0
+) -> CycleShape:
     """Fit the first harmonic of omega and the second of u and omega^2 over the last window.
 
     Args:
@@ -75,8 +76,9 @@ def cycle_shape(t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float,
     u_arr = checks.finite_array("u", u, times.shape)
     w_arr = checks.finite_array("omega", omega, times.shape)
     if span > times[-1] - times[0]:
-        raise ParameterError(f"window must be <= the trajectory's length "
-                             f"({times[-1] - times[0]:g} s), got {span!r}")  # fmt: skip
+        raise ParameterError(
+            f"window must be <= the trajectory's length ({times[-1] - times[0]:g} s), got {span!r}"
+        )
     keep = times >= times[-1] - span
     tk = times[keep]
     u_two = _harmonic(tk, u_arr[keep], 2.0 * f)

@@ -26,8 +26,15 @@ import numpy as np
 from kutta import checks
 from kutta.errors import ParameterError
 
-#: Spacing rules for the nodes along the chord.
-SPACINGS = ("cosine", "uniform")
+#: Spacing rules for the nodes along the chord: "cosine" clusters them at both ends,
+#: "trailing-edge" (the default of the foils) clusters them quadratically more at the TE, where
+#: the potential of a sharp edge is singular (docs/panel-method.md, "Convergence").
+SPACINGS = ("trailing-edge", "cosine", "uniform")
+#: The "trailing-edge" spacing puts the nodes at x = (1 + cos beta) / 2 with beta = pi u^q, u
+#: uniform in [0, 1]: q = 1 is cosine spacing; q = 1.5 makes the added mass of a NACA 0018
+#: converge at second order (q = 2 also does, but its TE panels of 1e-7 chords at 100 panels
+#: make the body-fluid iteration of the free swimmer ill-conditioned).
+TRAILING_EDGE_EXPONENT = 1.5
 #: Fewest panels a contour may have.
 MIN_PANELS = 8
 #: Closed-trailing-edge NACA 4-digit thickness coefficients (last one -0.1036, not -0.1015).
@@ -73,8 +80,9 @@ class Contour:
                 f"got {nodes.shape[0]}"
             )
         if not np.allclose(nodes[0], nodes[-1], atol=1e-12):
-            raise ParameterError(f"nodes must be closed (last = first), got {nodes[0]} and "
-                                 f"{nodes[-1]}")  # fmt: skip
+            raise ParameterError(
+                f"nodes must be closed (last = first), got {nodes[0]} and {nodes[-1]}"
+            )
         nodes[-1] = nodes[0]
         edges = np.diff(nodes, axis=0)
         lengths = np.hypot(edges[:, 0], edges[:, 1])
@@ -87,8 +95,7 @@ class Contour:
         cross = x * yn - xn * y
         area = 0.5 * float(np.sum(cross))
         if area <= 0.0:
-            raise ParameterError(f"nodes must run counter-clockwise (signed area {area:.3g} "
-                                 "<= 0)")  # fmt: skip
+            raise ParameterError(f"nodes must run counter-clockwise (signed area {area:.3g} <= 0)")
         cx = float(np.sum((x + xn) * cross)) / (6.0 * area)
         cy = float(np.sum((y + yn) * cross)) / (6.0 * area)
         xs, ys, xns, yns = x - cx, y - cy, xn - cx, yn - cy
@@ -159,7 +166,9 @@ def chord_stations(panels: int, spacing: str) -> np.ndarray:
     if spacing not in SPACINGS:
         raise ParameterError(f"spacing must be one of {SPACINGS}, got {spacing!r}")
     beta = np.linspace(0.0, math.pi, count + 1)
-    if spacing == "cosine":
+    if spacing == "trailing-edge":
+        beta = math.pi * (beta / math.pi) ** TRAILING_EDGE_EXPONENT
+    if spacing in ("cosine", "trailing-edge"):
         return np.asarray(0.5 * (1.0 + np.cos(beta)))
     return np.linspace(1.0, 0.0, count + 1)
 
@@ -169,8 +178,9 @@ def _close_from_surfaces(upper: np.ndarray, lower: np.ndarray) -> np.ndarray:
     return np.vstack([upper, lower[::-1][1:]])
 
 
-def naca_symmetric(thickness: float = 0.18, panels: int = 100,
-                   spacing: str = "cosine") -> Contour:  # fmt: skip
+def naca_symmetric(
+    thickness: float = 0.18, panels: int = 100, spacing: str = "trailing-edge"
+) -> Contour:
     """A symmetric NACA 4-digit section (00tt) with a closed trailing edge, chord frame.
 
     Args:
@@ -193,8 +203,9 @@ def naca_symmetric(thickness: float = 0.18, panels: int = 100,
     return Contour(_close_from_surfaces(upper, lower), True, f"naca00{round(100 * t):02d}")
 
 
-def ellipse(semi_axis_x: float = 0.5, semi_axis_y: float = 0.1, panels: int = 100,
-            spacing: str = "uniform") -> Contour:  # fmt: skip
+def ellipse(
+    semi_axis_x: float = 0.5, semi_axis_y: float = 0.1, panels: int = 100, spacing: str = "uniform"
+) -> Contour:
     """An ellipse centred on the origin, node 0 at (semi_axis_x, 0); no sharp trailing edge.
 
     ``spacing="uniform"`` spaces the nodes uniformly in the eccentric angle; ``"cosine"``
@@ -239,8 +250,9 @@ class MappedFoil:
         return 8.0 * math.pi * self.radius * math.sin(angle_of_attack) / self.scale
 
 
-def _sample_on_stations(z_of_angle: np.ndarray, angle: np.ndarray, panels: int,
-                        spacing: str) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def _sample_on_stations(
+    z_of_angle: np.ndarray, angle: np.ndarray, panels: int, spacing: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Circle angles whose images sit at the chord stations, upper and lower surface."""
     x = z_of_angle.real
     x_norm = (x - x.min()) / (x.max() - x.min())
@@ -251,11 +263,14 @@ def _sample_on_stations(z_of_angle: np.ndarray, angle: np.ndarray, panels: int,
     return upper_angle[::-1], lower_angle[::-1]
 
 
-def _panel_mapped(func: object, name: str, panels: int, spacing: str, radius: float,
-                  center: float) -> MappedFoil:  # fmt: skip
+def _panel_mapped(
+    func: object, name: str, panels: int, spacing: str, radius: float, center: float
+) -> MappedFoil:
     """Panel the image ``func(zeta)`` of the circle |zeta - center| = radius."""
     assert callable(func)
-    fine = np.linspace(0.0, 2.0 * math.pi, _FINE_SAMPLES)
+    near_edge = np.geomspace(1e-10, 0.2, _FINE_SAMPLES // 4)
+    uniform = np.linspace(0.0, 2.0 * math.pi, _FINE_SAMPLES)
+    fine = np.unique(np.concatenate([uniform, near_edge, 2.0 * math.pi - near_edge]))
     zeta = center + radius * np.exp(1j * fine)
     z_fine = func(zeta)
     te, le = complex(z_fine[0]), complex(z_fine[int(np.argmin(z_fine.real))])
@@ -269,8 +284,9 @@ def _panel_mapped(func: object, name: str, panels: int, spacing: str, radius: fl
     return MappedFoil(Contour(nodes, True, name), radius, center, scale, te, le)
 
 
-def joukowski(a: float = 1.0, zeta_c: float = -0.1, panels: int = 200,
-              spacing: str = "cosine") -> MappedFoil:  # fmt: skip
+def joukowski(
+    a: float = 1.0, zeta_c: float = -0.1, panels: int = 200, spacing: str = "trailing-edge"
+) -> MappedFoil:
     """The paper's Joukowski foil, eq. (2): z = zeta + zeta_c + a^2 / (zeta + zeta_c).
 
     The circle |zeta| = a - zeta_c passes through the TE pre-image zeta_t = a - zeta_c.
@@ -293,8 +309,13 @@ def joukowski(a: float = 1.0, zeta_c: float = -0.1, panels: int = 200,
     return _panel_mapped(image, "joukowski", panels, spacing, radius, 0.0)
 
 
-def karman_trefftz(lam: float = 1.0, offset: float = 0.1, trailing_edge_angle: float = 0.3,
-                   panels: int = 200, spacing: str = "cosine") -> MappedFoil:  # fmt: skip
+def karman_trefftz(
+    lam: float = 1.0,
+    offset: float = 0.1,
+    trailing_edge_angle: float = 0.3,
+    panels: int = 200,
+    spacing: str = "trailing-edge",
+) -> MappedFoil:
     """A symmetric Karman-Trefftz foil with a finite trailing-edge angle.
 
     Map z = n lam [(zeta + lam)^n + (zeta - lam)^n] / [(zeta + lam)^n - (zeta - lam)^n],

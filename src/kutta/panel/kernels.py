@@ -33,8 +33,9 @@ _GAUSS = 0.5 / math.sqrt(3.0)
 
 
 @numba.njit(cache=True, fastmath=True)
-def _panel_local(px: float, py: float, x1: float, y1: float, x2: float, y2: float,
-                 sigma: float, gamma: float) -> tuple[float, float]:  # fmt: skip
+def _panel_local(
+    px: float, py: float, x1: float, y1: float, x2: float, y2: float, sigma: float, gamma: float
+) -> tuple[float, float]:
     """Velocity (global frame) of one constant sigma / gamma panel at a point off it."""
     dx, dy = x2 - x1, y2 - y1
     length = math.sqrt(dx * dx + dy * dy)
@@ -48,48 +49,6 @@ def _panel_local(px: float, py: float, x1: float, y1: float, x2: float, y2: floa
     ul = (sigma * log_ratio + gamma * theta) / _TWO_PI
     vl = (gamma * log_ratio - sigma * theta) / _TWO_PI
     return ul * c - vl * s, ul * s + vl * c
-
-
-@numba.njit(cache=True)
-def influence_matrices(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                    np.ndarray]:  # fmt: skip
-    """Influence of the body panels on their own control points (midpoints).
-
-    Args:
-        nodes: (N + 1, 2) float64 closed counter-clockwise contour [BL].
-
-    Returns:
-        ``(source_normal, source_tangent, vortex_normal, vortex_tangent)``: (N, N) normal
-        and tangential velocity at control point i of unit source strength on panel j, and
-        (N,) the same for a unit vortex strength on all panels together (outer-side values).
-    """
-    n = nodes.shape[0] - 1
-    an = np.empty((n, n))
-    at = np.empty((n, n))
-    gn = np.zeros(n)
-    gt = np.zeros(n)
-    for i in range(n):
-        tx, ty = nodes[i + 1, 0] - nodes[i, 0], nodes[i + 1, 1] - nodes[i, 1]
-        norm = math.sqrt(tx * tx + ty * ty)
-        tx, ty = tx / norm, ty / norm
-        nx, ny = ty, -tx
-        px = 0.5 * (nodes[i, 0] + nodes[i + 1, 0])
-        py = 0.5 * (nodes[i, 1] + nodes[i + 1, 1])
-        for j in range(n):
-            if i == j:
-                an[i, j] = 0.5
-                at[i, j] = 0.0
-                gt[i] += 0.5
-                continue
-            us, vs = _panel_local(px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0],
-                                  nodes[j + 1, 1], 1.0, 0.0)  # fmt: skip
-            uv, vv = _panel_local(px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0],
-                                  nodes[j + 1, 1], 0.0, 1.0)  # fmt: skip
-            an[i, j] = us * nx + vs * ny
-            at[i, j] = us * tx + vs * ty
-            gn[i] += uv * nx + vv * ny
-            gt[i] += uv * tx + vv * ty
-    return an, at, gn, gt
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
@@ -108,28 +67,33 @@ def matrix_columns(matrix: np.ndarray, columns: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def panel_velocity(points: np.ndarray, start: np.ndarray, end: np.ndarray, sigma: float,
-                   gamma: float) -> np.ndarray:  # fmt: skip
+def panel_velocity(
+    points: np.ndarray, start: np.ndarray, end: np.ndarray, sigma: float, gamma: float
+) -> np.ndarray:
     """(P, 2) velocity at points (P, 2) of one panel start -> end, exact formula."""
     out = np.empty_like(points)
     for k in range(points.shape[0]):
-        u, v = _panel_local(points[k, 0], points[k, 1], start[0], start[1], end[0], end[1],
-                            sigma, gamma)  # fmt: skip
+        u, v = _panel_local(
+            points[k, 0], points[k, 1], start[0], start[1], end[0], end[1], sigma, gamma
+        )
         out[k, 0] = u
         out[k, 1] = v
     return out
 
 
-def vortex_panel_velocity(points: np.ndarray, start: np.ndarray, end: np.ndarray,
-                          strength: float) -> np.ndarray:  # fmt: skip
-    """(P, 2) velocity at points (P, 2) of one constant-strength vortex panel start -> end."""
-    return np.asarray(panel_velocity(points, start, end, 0.0, strength))
-
-
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def body_velocity(nodes: np.ndarray, sigma: np.ndarray, gamma: float, points: np.ndarray,
-                  center: np.ndarray, far_radius: float) -> np.ndarray:  # fmt: skip
+def body_velocity(
+    nodes: np.ndarray,
+    sigma: np.ndarray,
+    gamma: np.ndarray,
+    points: np.ndarray,
+    center: np.ndarray,
+    far_radius: float,
+) -> np.ndarray:
     """(P, 2) velocity induced by the body's panels at points (P, 2) off the body.
+
+    Panel j carries the constant source strength ``sigma[j]`` and the constant vortex
+    strength ``gamma[j]`` (both (N,) [BL/s]).
 
     Points farther than ``far_radius`` from ``center`` use a multipole expansion of the
     whole body (MULTIPOLE_TERMS terms; exact panel integrals of (zeta - center)^k);
@@ -143,7 +107,7 @@ def body_velocity(nodes: np.ndarray, sigma: np.ndarray, gamma: float, points: np
         z2 = complex(nodes[j + 1, 0], nodes[j + 1, 1]) - z0
         dz = z2 - z1
         rot = abs(dz) / dz  # e^{-i alpha}
-        weight = complex(sigma[j], -gamma) / _TWO_PI * rot
+        weight = complex(sigma[j], -gamma[j]) / _TWO_PI * rot
         p1, p2 = z1, z2
         for k in range(MULTIPOLE_TERMS):
             coefficients[k] += weight * (p2 - p1) / (k + 1)
@@ -173,7 +137,7 @@ def body_velocity(nodes: np.ndarray, sigma: np.ndarray, gamma: float, points: np
             len2 = dx * dx + dy * dy
             rx, ry = px - mx, py - my
             if rx * rx + ry * ry < GAUSS_DISTANCE * GAUSS_DISTANCE * len2:
-                du, dv = _panel_local(px, py, x1, y1, x2, y2, sigma[j], gamma)
+                du, dv = _panel_local(px, py, x1, y1, x2, y2, sigma[j], gamma[j])
                 u += du
                 v += dv
                 continue
@@ -181,16 +145,17 @@ def body_velocity(nodes: np.ndarray, sigma: np.ndarray, gamma: float, points: np
             for g in (-_GAUSS, _GAUSS):
                 qx, qy = rx - g * dx, ry - g * dy
                 inv_r2 = half / (_TWO_PI * (qx * qx + qy * qy))
-                u += (sigma[j] * qx - gamma * qy) * inv_r2
-                v += (sigma[j] * qy + gamma * qx) * inv_r2
+                u += (sigma[j] * qx - gamma[j] * qy) * inv_r2
+                v += (sigma[j] * qy + gamma[j] * qx) * inv_r2
         out[k, 0] = u
         out[k, 1] = v
     return out
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _cored_sum(x: np.ndarray, y: np.ndarray, scaled: np.ndarray, core_squared: float,
-               px: float, py: float) -> tuple[float, float]:  # fmt: skip
+def _cored_sum(
+    x: np.ndarray, y: np.ndarray, scaled: np.ndarray, core_squared: float, px: float, py: float
+) -> tuple[float, float]:
     """Velocity at (px, py) of cored vortices at (x, y) with circulations 2 pi scaled."""
     u = 0.0
     v = 0.0
@@ -204,22 +169,23 @@ def _cored_sum(x: np.ndarray, y: np.ndarray, scaled: np.ndarray, core_squared: f
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def vortex_velocity(positions: np.ndarray, circulations: np.ndarray, core_squared: float,
-                    points: np.ndarray) -> np.ndarray:  # fmt: skip
+def vortex_velocity(
+    positions: np.ndarray, circulations: np.ndarray, core_squared: float, points: np.ndarray
+) -> np.ndarray:
     """(P, 2) velocity at points (P, 2) of M cored point vortices (M, 2), circulations (M,)."""
     x = np.ascontiguousarray(positions[:, 0])
     y = np.ascontiguousarray(positions[:, 1])
     scaled = circulations / _TWO_PI
     out = np.empty_like(points)
     for k in range(points.shape[0]):
-        out[k, 0], out[k, 1] = _cored_sum(x, y, scaled, core_squared, points[k, 0],
-                                          points[k, 1])  # fmt: skip
+        out[k, 0], out[k, 1] = _cored_sum(x, y, scaled, core_squared, points[k, 0], points[k, 1])
     return out
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def vortex_self_velocity(positions: np.ndarray, circulations: np.ndarray,
-                         core_squared: float) -> np.ndarray:  # fmt: skip
+def vortex_self_velocity(
+    positions: np.ndarray, circulations: np.ndarray, core_squared: float
+) -> np.ndarray:
     """(M, 2) velocity of each of M cored point vortices induced by all of them.
 
     A vortex's own term vanishes (zero separation, finite core), so the full M x M sum
@@ -236,8 +202,13 @@ def vortex_self_velocity(positions: np.ndarray, circulations: np.ndarray,
 
 
 @numba.njit(cache=True)
-def guard_points(nodes: np.ndarray, points: np.ndarray, min_distance: float,
-                 exclusion_center: np.ndarray, exclusion_radius: float) -> int:  # fmt: skip
+def guard_points(
+    nodes: np.ndarray,
+    points: np.ndarray,
+    min_distance: float,
+    exclusion_center: np.ndarray,
+    exclusion_radius: float,
+) -> int:
     """Push points (P, 2) that are inside the contour, or nearer than ``min_distance`` to it,
     out along the nearest panel's outward normal to ``min_distance`` from the surface.
 
@@ -282,16 +253,38 @@ def guard_points(nodes: np.ndarray, points: np.ndarray, min_distance: float,
 
 
 @numba.njit(cache=True)
-def _kutta_gamma(a0: float, an: float, b0: float, bn: float, q0: float, qn: float, p0: float,
-                 pn: float, prev0: float, prevn: float, r0: float, rn: float, dt: float,
-                 mode: int) -> tuple[float, bool]:  # fmt: skip
-    """gamma from the Kutta condition at the TE panels 1 and N (symbols: solver.py)."""
+def _kutta_root(
+    a0: float,
+    an: float,
+    b0: float,
+    bn: float,
+    q0: float,
+    qn: float,
+    p0: float,
+    pn: float,
+    h0: float,
+    hn: float,
+    r0: float,
+    rn: float,
+    rate: float,
+    previous: float,
+    mode: int,
+) -> tuple[float, bool]:
+    """Bound circulation from the Kutta condition at the TE panels 0 and N - 1.
+
+    On those panels w = a + Gamma b, phi = p + Gamma q, the time derivative of phi is
+    ``rate * phi - h`` (BDF2 or backward Euler, ``h`` the history part) and r = |v_b - U|^2;
+    mode 1 solves p_0 = p_N (a quadratic in Gamma), mode 2 w_0 + w_N = 0. Of the
+    quadratic's two roots the physical one is the one continuous in time, nearest to the
+    ``previous`` step's circulation (the other is of order 1 / (rate b^2), far off for
+    small steps).
+    """
     linear = -(a0 + an) / (b0 + bn)
     if mode == 2:
         return linear, False
     c2 = 0.5 * (b0 * b0 - bn * bn)
-    c1 = (q0 - qn) / dt + a0 * b0 - an * bn
-    c0 = ((p0 - pn) - (prev0 - prevn)) / dt + 0.5 * (a0 * a0 - an * an) - 0.5 * (r0 - rn)
+    c1 = rate * (q0 - qn) + a0 * b0 - an * bn
+    c0 = rate * (p0 - pn) - (h0 - hn) + 0.5 * (a0 * a0 - an * an) - 0.5 * (r0 - rn)
     if abs(c2) <= 1e-14 * max(abs(c1), 1e-300):
         return -c0 / c1, False
     disc = c1 * c1 - 4.0 * c2 * c0
@@ -301,26 +294,38 @@ def _kutta_gamma(a0: float, an: float, b0: float, bn: float, q0: float, qn: floa
     if q == 0.0:
         return -c1 / (2.0 * c2), False
     first, second = q / c2, c0 / q
-    # the physical root lets the flow leave the TE smoothly: w_1 + w_N near 0
-    if abs(a0 + an + first * (b0 + bn)) <= abs(a0 + an + second * (b0 + bn)):
+    if abs(first - previous) <= abs(second - previous):
         return first, False
     return second, False
 
 
 @numba.njit(cache=True, fastmath=True)
-def evaluate_step(velocity: np.ndarray, relative_basis: np.ndarray, flow0: np.ndarray,
-                  flow1: np.ndarray, potential_basis: np.ndarray, potential0: np.ndarray,
-                  potential1: np.ndarray, previous: np.ndarray, midpoints: np.ndarray,
-                  stream: np.ndarray, dt: float, density: float, weights_force: np.ndarray,
-                  weights_moment: np.ndarray, mode: int) -> tuple[float, bool, np.ndarray,
-                  np.ndarray, np.ndarray, float, float, float]:  # fmt: skip
+def evaluate_step(
+    velocity: np.ndarray,
+    relative_basis: np.ndarray,
+    flow0: np.ndarray,
+    flow1: np.ndarray,
+    potential_basis: np.ndarray,
+    potential0: np.ndarray,
+    potential1: np.ndarray,
+    history: np.ndarray,
+    rate: float,
+    previous_circulation: float,
+    midpoints: np.ndarray,
+    stream: np.ndarray,
+    density: float,
+    weights_force: np.ndarray,
+    weights_moment: np.ndarray,
+    mode: int,
+) -> tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, float, float, float]:
     """Kutta condition, tangential velocity w, potential phi, pressure and loads of a step.
 
-    w = V . relative_basis + flow0 + gamma flow1 and phi = V . potential_basis +
-    potential0 + gamma potential1 are affine in the body velocity V = (u, v, omega) and in
-    gamma; the pressure is -rho [(phi - previous) / dt + (w^2 - |v_b - U|^2) / 2].
-    ``mode``: 0 no Kutta condition (gamma = 0), 1 equal TE pressures, 2 equal TE speeds.
-    Returns (gamma, fallback, w, phi, pressure, F_x, F_y, moment).
+    w = V . relative_basis + flow0 + Gamma flow1 and phi = V . potential_basis +
+    potential0 + Gamma potential1 are affine in the body velocity V = (u, v, omega) and in
+    the bound circulation Gamma; dphi/dt = rate * phi - history (BDF2: rate = c0 / dt);
+    the pressure is -rho [dphi/dt + (w^2 - |v_b - U|^2) / 2].
+    ``mode``: 0 no Kutta condition (Gamma = 0), 1 equal TE pressures, 2 equal TE speeds.
+    Returns (Gamma, fallback, w, phi, pressure, F_x, F_y, moment).
     """
     n = flow0.shape[0]
     a = np.empty(n)
@@ -335,20 +340,34 @@ def evaluate_step(velocity: np.ndarray, relative_basis: np.ndarray, flow0: np.nd
         rx = u - om * midpoints[i, 1] - stream[0]
         ry = v + om * midpoints[i, 0] - stream[1]
         r[i] = rx * rx + ry * ry
-    gamma, fallback = 0.0, False
+    circulation, fallback = 0.0, False
     if mode != 0:
-        gamma, fallback = _kutta_gamma(a[0], a[n - 1], flow1[0], flow1[n - 1], potential1[0],
-                                       potential1[n - 1], p[0], p[n - 1], previous[0],
-                                       previous[n - 1], r[0], r[n - 1], dt, mode)  # fmt: skip
+        circulation, fallback = _kutta_root(
+            a[0],
+            a[n - 1],
+            flow1[0],
+            flow1[n - 1],
+            potential1[0],
+            potential1[n - 1],
+            p[0],
+            p[n - 1],
+            history[0],
+            history[n - 1],
+            r[0],
+            r[n - 1],
+            rate,
+            previous_circulation,
+            mode,
+        )
     w = np.empty(n)
     phi = np.empty(n)
     pressure = np.empty(n)
     fx, fy, moment = 0.0, 0.0, 0.0
     for i in range(n):
-        w[i] = a[i] + gamma * flow1[i]
-        phi[i] = p[i] + gamma * potential1[i]
-        pressure[i] = -density * ((phi[i] - previous[i]) / dt + 0.5 * (w[i] * w[i] - r[i]))
+        w[i] = a[i] + circulation * flow1[i]
+        phi[i] = p[i] + circulation * potential1[i]
+        pressure[i] = -density * ((rate * phi[i] - history[i]) + 0.5 * (w[i] * w[i] - r[i]))
         fx += pressure[i] * weights_force[i, 0]
         fy += pressure[i] * weights_force[i, 1]
         moment += pressure[i] * weights_moment[i]
-    return gamma, fallback, w, phi, pressure, fx, fy, moment
+    return circulation, fallback, w, phi, pressure, fx, fy, moment

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kutta import checks
-from kutta.panel.solver import BodySolver, surface_integral
+from kutta.panel.solver import BodySolver
 
 
 @dataclass(frozen=True)
@@ -44,44 +44,50 @@ class SteadyFlow:
 def steady_flow(body: BodySolver, angle_of_attack: float, speed: float = 1.0) -> SteadyFlow:
     """Solve the steady Kutta flow past ``body`` (its frame with chord along +x, c = 1).
 
-    The Kutta condition is equal tangential speeds on the two TE panels, which in steady
-    flow is the paper's equal-pressure condition (its physical root).
+    The wake is the doublet sheet of constant strength Gamma on the ray behind the TE (a
+    steady wake). The Kutta condition is equal tangential speeds on the two TE panels,
+    which in steady flow is the paper's equal-pressure condition (its physical root).
     """
     alpha = checks.finite("angle_of_attack", angle_of_attack)
     speed = checks.positive("speed", speed)
     c = body.contour
     stream = speed * np.array([math.cos(alpha), math.sin(alpha)])
-    sigma_stream = -body.solve(c.normals @ stream)
-    flow0 = body.source_tangent @ sigma_stream + c.tangents @ stream
-    flow1 = body.gamma_flow_tangent
-    gamma = -(flow0[0] + flow0[-1]) / (flow1[0] + flow1[-1]) if c.sharp_trailing_edge else 0.0
-    q = flow0 + gamma * flow1
+    flow0 = body.derivative(body.body_potential(-(c.normals @ stream))) + c.tangents @ stream
+    if c.sharp_trailing_edge:
+        head, rest = body.ray_potentials(1.0)
+        flow1 = body.derivative(body.solve(-(head + rest)))
+        circulation = -(flow0[0] + flow0[-1]) / (flow1[0] + flow1[-1])
+    else:
+        flow1, circulation = np.zeros(body.count), 0.0
+    q = flow0 + circulation * flow1
     cp = 1.0 - (q / speed) ** 2
     dynamic = 0.5 * speed**2
     force = -(cp * dynamic * c.lengths) @ c.normals / dynamic
     moment = -float(np.sum(cp * c.lengths * body.cross_normal))
     lift = float(force @ np.array([-math.sin(alpha), math.cos(alpha)]))
     drag = float(force @ np.array([math.cos(alpha), math.sin(alpha)]))
-    circulation = gamma * c.perimeter
-    return SteadyFlow(alpha, cp, lift, drag, -2.0 * circulation / speed, moment,
-                      circulation, q)  # fmt: skip
+    lift_kj = -2.0 * circulation / speed
+    return SteadyFlow(alpha, cp, lift, drag, lift_kj, moment, circulation, q)
 
 
 def added_mass(body: BodySolver) -> np.ndarray:
     """(3, 3) added-mass tensor of the body in its frame, about its origin.
 
-    M_ij = -rho oint phi_i n_j ds for unit motions i, j in (u, v, omega), no circulation;
-    units [mass], [mass BL], [mass BL^2] by entry. phi_i is integrated along the surface
-    from the TE node (a uniform offset does not change M: oint n_j ds = 0).
+    M_ij = -rho oint phi_i n_j ds for unit motions i, j in (u, v, omega), no circulation,
+    phi_i from Green's identity (second order in the panel count); units [mass],
+    [mass BL], [mass BL^2] by entry.
     """
-    c = body.contour
-    potentials = surface_integral(body.motion_flow_tangent, c.lengths)  # (3, N)
-    weights = body.motion_normal * c.lengths  # (3, N)
-    return np.asarray(-body.options.density * potentials @ weights.T)
+    weights = body.motion_normal * body.contour.lengths  # (3, N)
+    return np.asarray(-body.options.density * body.motion_potential @ weights.T)
 
 
-def bound_impulse(body: BodySolver, potential: np.ndarray, bound_circulation: float,
-                  position: np.ndarray, heading: float) -> np.ndarray:  # fmt: skip
+def bound_impulse(
+    body: BodySolver,
+    potential: np.ndarray,
+    bound_circulation: float,
+    position: np.ndarray,
+    heading: float,
+) -> np.ndarray:
     """(2,) -rho oint phi n ds + rho Gamma_b (y_TE, -x_TE), world frame: the body-bound
     part of the fluid impulse, consistent with the pressure force.
 
@@ -100,31 +106,10 @@ def bound_impulse(body: BodySolver, potential: np.ndarray, bound_circulation: fl
     origin-independent (docs/panel-method.md, "Fluid impulse").
     """
     c = body.contour
-    turn = np.array([[math.cos(heading), -math.sin(heading)],
-                     [math.sin(heading), math.cos(heading)]])  # fmt: skip
+    turn = np.array(
+        [[math.cos(heading), -math.sin(heading)], [math.sin(heading), math.cos(heading)]]
+    )
     surface = -body.options.density * (np.asarray(potential) * c.lengths) @ c.normals
     te = turn @ c.trailing_edge + np.asarray(position, dtype=np.float64)
     edge = body.options.density * bound_circulation * np.array([te[1], -te[0]])
     return np.asarray(turn @ surface + edge)
-
-
-def surface_impulse(body: BodySolver, tangential_velocity: np.ndarray, velocity: np.ndarray,
-                    position: np.ndarray, heading: float) -> np.ndarray:  # fmt: skip
-    """(2,) rho oint u_t (y, -x) ds, world frame: the body-bound part of the fluid impulse.
-
-    Args:
-        tangential_velocity: (N,) fluid velocity relative to the body along the tangents.
-        velocity: (3,) body velocity (u, v, omega), body frame.
-        position: (2,) body origin, world [BL]; heading: [rad].
-
-    With the wake part rho sum Gamma_k (y_k, -x_k) (:meth:`Wake.impulse`) this is the
-    impulse of the fluid at rest at infinity (Saffman, Vortex Dynamics, sec. 3.2).
-    """
-    c = body.contour
-    absolute = tangential_velocity + np.asarray(velocity) @ body.motion_tangent
-    cos_h, sin_h = math.cos(heading), math.sin(heading)
-    mid = c.midpoints
-    x = position[0] + cos_h * mid[:, 0] - sin_h * mid[:, 1]
-    y = position[1] + sin_h * mid[:, 0] + cos_h * mid[:, 1]
-    weight = body.options.density * absolute * c.lengths
-    return np.array([float(weight @ y), -float(weight @ x)])

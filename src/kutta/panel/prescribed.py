@@ -49,8 +49,13 @@ class HarmonicMotion:
     pitch_axis: float = 0.25
 
     def __post_init__(self) -> None:
-        for name in ("free_stream", "heave_amplitude", "pitch_amplitude", "surge_amplitude",
-                     "frequency"):  # fmt: skip
+        for name in (
+            "free_stream",
+            "heave_amplitude",
+            "pitch_amplitude",
+            "surge_amplitude",
+            "frequency",
+        ):
             object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
         for name in ("mean_angle", "pitch_phase", "pitch_axis"):
             object.__setattr__(self, name, checks.finite(name, getattr(self, name)))
@@ -91,9 +96,14 @@ class PrescribedResult:
     reference_speed: float
 
 
-def simulate_prescribed(contour: Contour, motion: HarmonicMotion, duration: float, dt: float,
-                        options: SolverOptions | None = None,
-                        body: BodySolver | None = None) -> PrescribedResult:  # fmt: skip
+def simulate_prescribed(
+    contour: Contour,
+    motion: HarmonicMotion,
+    duration: float,
+    dt: float,
+    options: SolverOptions | None = None,
+    body: BodySolver | None = None,
+) -> PrescribedResult:
     """Run the unsteady panel method for a foil following ``motion`` from rest.
 
     Args:
@@ -124,7 +134,7 @@ def simulate_prescribed(contour: Contour, motion: HarmonicMotion, duration: floa
         system = flow.prepare(position, heading, velocity, stream, dt)
         solution = system.evaluate(velocity)
         system.check(solution, velocity, k + 1)
-        flow.commit(system, solution, position, heading, stream)
+        flow.commit(system, solution, position, heading, stream, velocity)
         force = rotation(heading) @ solution.force
         forces[k] = force
         out["t"][k] = t
@@ -134,8 +144,14 @@ def simulate_prescribed(contour: Contour, motion: HarmonicMotion, duration: floa
         out["gb"][k] = flow.bound_circulation
         out["gt"][k] = flow.total_circulation
     return PrescribedResult(
-        time=out["t"], lift_coefficient=out["cl"], thrust_coefficient=out["ct"],
-        moment_coefficient=out["cm"], force_world=forces, bound_circulation=out["gb"],
-        total_circulation=out["gt"], wake_positions=flow.wake.positions.copy(),
-        wake_circulations=flow.wake.circulations.copy(), reference_speed=u_ref,
-    )  # fmt: skip
+        time=out["t"],
+        lift_coefficient=out["cl"],
+        thrust_coefficient=out["ct"],
+        moment_coefficient=out["cm"],
+        force_world=forces,
+        bound_circulation=out["gb"],
+        total_circulation=out["gt"],
+        wake_positions=flow.wake.positions.copy(),
+        wake_circulations=flow.wake.circulations.copy(),
+        reference_speed=u_ref,
+    )

@@ -1,26 +1,34 @@
-"""The unsteady source + uniform-vortex (Hess-Smith) panel solver, one time step at a time.
+"""The unsteady panel solver, one time step at a time: the potential from Green's identity.
 
-Formulation (docs/panel-method.md): N constant-strength source panels sigma_i and one
-vortex strength gamma on all panels, written in the body frame. No penetration at the
-panel midpoints (the paper's Neumann condition),
+Formulation (docs/panel-method.md, "Formulation"). The perturbation potential phi_B of the
+body's own flow, written in the body frame, satisfies on the surface Green's third
+identity with constant-strength panels collocated at the panel midpoints:
 
-    A sigma + gamma g + Gamma_w h = v_b . n - (U + u_wake) . n,
+    phi_i / 2 + sum_j D_ij phi_j = sum_j S_ij sigma_j - Gamma_b H_i - Gamma_w' R_i,
 
-where A, g are the body's own (constant) influences, h that of the wake panel at the TE of
-unit circulation, and Gamma_w = Gamma_b(old) - gamma L the circulation it sheds (Kelvin).
-A is LU-factored once per geometry, so sigma, the tangential velocities and the surface
-potential are affine in gamma and in the body velocity. The paper's Kutta condition,
-equal pressure on the two TE panels (p_1 = p_N, unsteady Bernoulli), is then one quadratic
-equation in gamma, solved exactly each step; ``kutta="velocity"`` uses the linear
-equal-tangential-speed condition instead.
+where sigma_j = (v_b - U - u_wake) . n_j is the normal velocity the body imposes (the
+paper's no-penetration condition), S and D are the exact potentials of unit source and
+doublet panels (:mod:`kutta.panel.potentials`) and H, R those of the doublet sheet on the
+wake panel behind the trailing edge (TE): it carries the bound circulation Gamma_b at the
+TE, falls linearly to Gamma_w' = Gamma_b(previous step) at the panel's end (the vorticity
+shed in the step, Kelvin's theorem) and keeps that strength to infinity (the cut of the
+older wake). So the potential itself is the unknown, and converges at second order in
+the panel count on bodies with sharp trailing edges. The tangential velocity is the
+second-order surface derivative of phi_B plus the wake's and stream's own.
+
+1/2 I + D is constant for a rigid body: it is inverted once per geometry, so phi, the
+tangential velocities and the pressure of a step are affine in Gamma_b and in the body
+velocity. The paper's Kutta condition, equal pressures on the two TE panels (unsteady
+Bernoulli, dphi/dt by BDF2), is then one quadratic equation in Gamma_b, solved exactly;
+``kutta="velocity"`` uses the linear equal-tangential-speed condition instead.
 
 Pressure at a body-fixed control point (VALIDATION.md invariant 6, written with the
 velocity relative to the body w = q - v_b):
 
     p - p_inf = -rho [ dphi/dt|_body + |w|^2 / 2 - |v_b - U|^2 / 2 ],
 
-phi the perturbation potential, integrated along the surface from the TE node (so the
-potential jump sits at the TE, where the wake leaves), dphi/dt by a backward difference.
+phi = phi_B + phi_wake, the wake vortices' potential integrated along the surface from the
+TE node (a uniform offset changes neither force, moment nor the Kutta condition).
 """
 
 from __future__ import annotations
@@ -33,12 +41,13 @@ import scipy.linalg
 
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
-from kutta.panel import kernels
+from kutta.panel import kernels, potentials
 from kutta.panel.geometry import Contour
 
 #: Kutta conditions: the paper's equal TE pressures, or equal TE tangential speeds.
 KUTTA_CONDITIONS = ("pressure", "velocity")
-#: No-penetration residual allowed, relative to the largest normal velocity (invariant 2).
+#: Residual of the discrete Green identity allowed, relative to its largest term (invariant 2:
+#: the no-penetration data are imposed exactly; this checks the linear solve).
 PENETRATION_TOLERANCE = 1e-10
 
 
@@ -70,8 +79,8 @@ class SolverOptions:
     def __post_init__(self) -> None:
         for name in ("density", "core_radius", "guard_distance", "min_shed_length"):
             object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
-        object.__setattr__(self, "shed_exclusion",
-                           checks.non_negative("shed_exclusion", self.shed_exclusion))  # fmt: skip
+        exclusion = checks.non_negative("shed_exclusion", self.shed_exclusion)
+        object.__setattr__(self, "shed_exclusion", exclusion)
         top = checks.positive("max_shed_length", self.max_shed_length)
         if top < self.min_shed_length:
             raise ParameterError(
@@ -84,15 +93,6 @@ class SolverOptions:
         if far < 1.5:
             raise ParameterError(f"far_field must be >= 1.5 body radii, got {far!r}")
         object.__setattr__(self, "far_field", far)
-
-
-def surface_integral(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """(..., N) potential at the control points from tangential velocities (..., N).
-
-    phi_i = sum_{j<i} q_j l_j + q_i l_i / 2, from the TE node (phi = 0 there).
-    """
-    steps = values * lengths
-    return np.asarray(np.cumsum(steps, axis=-1) - 0.5 * steps)
 
 
 class BodySolver:
@@ -110,62 +110,98 @@ class BodySolver:
         c = contour
         self.count = c.panels
         mid, t, n = c.midpoints, c.tangents, c.normals
+        self.nodes = np.ascontiguousarray(c.nodes)
+        self.midpoints = np.ascontiguousarray(mid)
         self.cross_normal = mid[:, 0] * n[:, 1] - mid[:, 1] * n[:, 0]
         self.cross_tangent = mid[:, 0] * t[:, 1] - mid[:, 1] * t[:, 0]
-        nodes = np.ascontiguousarray(c.nodes)
-        an, at, gn, gt = kernels.influence_matrices(nodes)
-        self.source_normal, self.source_tangent = an, at
-        self.vortex_normal, self.vortex_tangent = gn, gt
-        lu = scipy.linalg.lu_factor(an)
-        #: A^-1 from the LU factors, applied with a single-threaded kernel each step.
+        source, doublet = potentials.potential_matrices(self.nodes)
+        lu = scipy.linalg.lu_factor(0.5 * np.eye(self.count) + doublet)
+        #: (N, N) (1/2 I + D)^-1 and (1/2 I + D)^-1 S, applied by single-threaded kernels.
         self.inverse = np.ascontiguousarray(scipy.linalg.lu_solve(lu, np.eye(self.count)))
+        self.inverse_source = np.ascontiguousarray(self.inverse @ source)
+        self.source_potential, self.doublet_potential = source, doublet
+        self.stencil = potentials.derivative_stencil(c.lengths)
         #: (3, N) normal / tangential components of unit body motions (u, v, omega).
         self.motion_normal = np.vstack([n[:, 0], n[:, 1], self.cross_normal])
         self.motion_tangent = np.vstack([t[:, 0], t[:, 1], self.cross_tangent])
-        #: (3, N) source strengths and absolute tangential fluid velocity per unit motion.
-        self.motion_sigma = self.solve(self.motion_normal.T).T
-        self.motion_flow_tangent = self.motion_sigma @ at.T
-        self.gamma_sigma = -self.solve(gn)
-        self.gamma_flow_tangent = at @ self.gamma_sigma + gt
+        #: (3, N) phi_B and its surface derivative per unit motion, without circulation.
+        self.motion_potential = self.body_potential(self.motion_normal.T).T
+        self.motion_derivative = self.derivative(self.motion_potential)
         radius = float(np.max(np.hypot(*(c.nodes - c.centroid).T)))
         self.far_radius = self.options.far_field * radius
-        self.midpoints = np.ascontiguousarray(c.midpoints)
         #: (N, 2) and (N,) weights turning pressures into the force and moment on the body.
         self.weights_force = np.ascontiguousarray(-(c.lengths[:, None] * c.normals))
         self.weights_moment = np.ascontiguousarray(-(c.lengths * self.cross_normal))
-        self.nodes = nodes
+
+    def body_potential(self, normal_velocity: np.ndarray) -> np.ndarray:
+        """phi_B without circulation for (N,) or (N, K) imposed normal velocities [BL/s]."""
+        return self._apply(self.inverse_source, normal_velocity)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """A^-1 rhs for (N,) or (N, K) right-hand sides."""
-        columns = np.ascontiguousarray(np.reshape(rhs, (self.count, -1)), dtype=np.float64)
-        out = kernels.matrix_columns(self.inverse, columns)
-        return out.reshape(np.shape(rhs))
+        """(1/2 I + D)^-1 rhs for (N,) or (N, K) right-hand sides."""
+        return self._apply(self.inverse, rhs)
 
-    def motion_velocity(self, velocity: np.ndarray, stream_body: np.ndarray) -> np.ndarray:
-        """(N, 2) v_b - U at the control points, body frame [BL/s]."""
-        mid = self.contour.midpoints
-        u, v, w = velocity
-        return np.column_stack([u - w * mid[:, 1] - stream_body[0],
-                                v + w * mid[:, 0] - stream_body[1]])  # fmt: skip
+    def _apply(self, matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        columns = np.ascontiguousarray(np.reshape(rhs, (self.count, -1)), dtype=np.float64)
+        return kernels.matrix_columns(matrix, columns).reshape(np.shape(rhs))
+
+    def derivative(self, values: np.ndarray) -> np.ndarray:
+        """(..., N) surface derivative d/ds of midpoint values (..., N), not across the TE."""
+        return potentials.surface_derivative(values, *self.stencil)
+
+    def ray_potentials(self, length: float) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) and (N,): potentials at the control points of the wake-panel doublet sheet
+        of ``length`` [BL] per unit strength at the TE and per unit strength beyond it."""
+        c = self.contour
+        return potentials.ray_potentials(
+            self.midpoints, c.trailing_edge, c.trailing_edge_direction, length
+        )
 
     def attached_potential(self, velocity: np.ndarray, stream_body: np.ndarray) -> np.ndarray:
         """(N,) phi of the attached flow without circulation or wake (the flow of a body
         started impulsively from rest, just after the start) [BL^2/s]."""
-        c = self.contour
-        stream_n = c.normals @ stream_body
-        sigma_stream = -self.solve(stream_n)
-        perturbation = np.asarray(velocity) @ self.motion_flow_tangent
-        perturbation = perturbation + self.source_tangent @ sigma_stream
-        return surface_integral(perturbation, c.lengths)
+        normal = np.asarray(velocity) @ self.motion_normal - self.contour.normals @ stream_body
+        return self.body_potential(normal)
 
     def shed_length(self, velocity: np.ndarray, stream_body: np.ndarray, dt: float) -> float:
         """Wake-panel length [BL]: the TE's speed relative to the stream times dt, bounded."""
         te = self.contour.trailing_edge
         u, v, w = velocity
         rel = np.array([u - w * te[1] - stream_body[0], v + w * te[0] - stream_body[1]])
-        length = float(np.hypot(rel[0], rel[1])) * dt
+        return self.bounded_shed_length(float(np.hypot(rel[0], rel[1])) * dt)
+
+    def bounded_shed_length(self, length: float) -> float:
+        """``length`` [BL] held within the options' wake-panel bounds."""
         o = self.options
         return min(max(length, o.min_shed_length), o.max_shed_length)
+
+
+@dataclass(frozen=True)
+class PotentialHistory:
+    """The backward-difference formula of dphi/dt for the step to come (variable step).
+
+    dphi/dt at the new time = ``rate * phi_new - history``: BDF2 with the step ratio
+    omega = dt / dt_previous when two earlier potentials exist, backward Euler otherwise.
+
+    Attributes:
+        rate: c0 / dt [1/s]; history: (N,) the old potentials' part [BL^2/s^2].
+    """
+
+    rate: float
+    history: np.ndarray
+
+    @staticmethod
+    def build(
+        dt: float, current: np.ndarray, previous: np.ndarray | None, previous_dt: float
+    ) -> PotentialHistory:
+        """The formula for a step of ``dt`` after potentials ``current`` (last step, whose
+        size was ``previous_dt``) and ``previous`` (the one before, or None)."""
+        if previous is None:
+            return PotentialHistory(1.0 / dt, current / dt)
+        ratio = dt / previous_dt
+        c0 = (1.0 + 2.0 * ratio) / (1.0 + ratio)
+        old = (1.0 + ratio) * current - (ratio * ratio / (1.0 + ratio)) * previous
+        return PotentialHistory(c0 / dt, old / dt)
 
 
 @dataclass(frozen=True)
@@ -173,10 +209,12 @@ class StepSolution:
     """The flow at the end of one step (body frame; arrays (N,) at the control points).
 
     Attributes:
-        sigma: source strengths [BL/s]; gamma: vortex strength [BL/s].
-        bound_circulation: gamma L [BL^2/s]; shed_circulation: on the wake panel [BL^2/s].
+        sigma: normal velocity imposed on phi_B, the body's source strengths [BL/s].
+        vorticity: tangential velocity of phi_B, the body's vortex-sheet strengths [BL/s]
+            (made to sum to the bound circulation).
+        bound_circulation: Gamma_b [BL^2/s]; shed_circulation: on the wake panel [BL^2/s].
         tangential_velocity: w, fluid velocity relative to the body along the tangent.
-        potential: phi, perturbation potential from the TE node [BL^2/s].
+        potential: phi, perturbation potential [BL^2/s].
         pressure: p - p_inf [mass / s^2]; force: (2,) fluid force on the body, body frame;
         moment: about the body-frame origin, counter-clockwise positive.
         kutta_residual: p_1 - p_N (0 for the pressure condition, to round-off).
@@ -185,7 +223,7 @@ class StepSolution:
     """
 
     sigma: np.ndarray
-    gamma: float
+    vorticity: np.ndarray
     bound_circulation: float
     shed_circulation: float
     tangential_velocity: np.ndarray
@@ -198,7 +236,7 @@ class StepSolution:
 
 
 class StepSystem:
-    """The linear algebra of one time step, affine in the body velocity and in gamma.
+    """The linear algebra of one time step, affine in the body velocity and in Gamma_b.
 
     Built for one body pose, one wake and one dt; :meth:`evaluate` returns the flow for any
     body velocity (u, v, omega) in a few vector operations, so a free body can iterate.
@@ -206,77 +244,88 @@ class StepSystem:
     Args:
         body: the geometry's solver.
         wake_velocity: (N, 2) velocity induced by the wake vortices at the control points,
-            body frame [BL/s].
+            body frame [BL/s]; wake_potential: (N,) their potential there [BL^2/s].
         stream_body: (2,) free stream in body-frame components [BL/s].
-        previous_bound: bound circulation gamma L at the previous step [BL^2/s].
-        previous_potential: (N,) phi at the previous step [BL^2/s].
+        previous_bound: bound circulation Gamma_b at the previous step [BL^2/s].
+        history: the step's formula for dphi/dt.
         dt: time step [s].
         shed_length: wake-panel length [BL] (along the TE bisector).
-        shed: False for bodies without a sharp TE (no Kutta condition, no wake, gamma 0).
+        shed: False for bodies without a sharp TE (no Kutta condition, no wake, Gamma_b 0).
     """
 
-    def __init__(self, body: BodySolver, wake_velocity: np.ndarray, stream_body: np.ndarray,
-                 previous_bound: float, previous_potential: np.ndarray, dt: float,
-                 shed_length: float, shed: bool = True) -> None:  # fmt: skip
+    def __init__(
+        self,
+        body: BodySolver,
+        wake_velocity: np.ndarray,
+        wake_potential: np.ndarray,
+        stream_body: np.ndarray,
+        previous_bound: float,
+        history: PotentialHistory,
+        dt: float,
+        shed_length: float,
+        shed: bool = True,
+    ) -> None:
         c = body.contour
         self.body, self.dt, self.shed = body, dt, shed
         self.stream_body = np.asarray(stream_body, dtype=np.float64)
-        self.previous_potential = previous_potential
-        self.previous_bound = previous_bound
-        external = wake_velocity + self.stream_body
-        ext_n = np.einsum("ij,ij->i", external, c.normals)
-        ext_t = np.einsum("ij,ij->i", external, c.tangents)
-        te = c.trailing_edge
-        self.shed_start = te
-        self.shed_end = te + shed_length * c.trailing_edge_direction
+        self.history = history
+        self.previous_bound = previous_bound if shed else 0.0
+        wake_n = np.einsum("ij,ij->i", wake_velocity, c.normals)
+        wake_t = np.einsum("ij,ij->i", wake_velocity, c.tangents)
+        external_n = wake_n + c.normals @ self.stream_body
+        self.external_tangent = wake_t + c.tangents @ self.stream_body
+        self.shed_start = c.trailing_edge
+        self.shed_end = c.trailing_edge + shed_length * c.trailing_edge_direction
         if shed:
-            panel = kernels.vortex_panel_velocity(
-                np.ascontiguousarray(c.midpoints), te, self.shed_end, 1.0 / shed_length
-            )
-            h_n = np.einsum("ij,ij->i", panel, c.normals)
-            h_t = np.einsum("ij,ij->i", panel, c.tangents)
+            head, rest = body.ray_potentials(shed_length)
         else:
-            h_n = h_t = np.zeros(body.count)
-        sol = -body.solve(np.column_stack([ext_n, h_n]))
-        sigma_ext, sigma_h = sol[:, 0], sol[:, 1]
-        flows = kernels.matrix_columns(body.source_tangent, sol)
-        flow_ext = flows[:, 0] + ext_t
-        flow_h = flows[:, 1] + h_t
-        perimeter = c.perimeter if shed else 0.0
-        # sigma = V . motion_sigma + sigma0 + gamma sigma1 (Gamma_w eliminated by Kelvin)
-        self.sigma0 = sigma_ext + previous_bound * sigma_h
-        self.sigma1 = body.gamma_sigma - perimeter * sigma_h
-        flow0 = flow_ext + previous_bound * flow_h  # absolute tangential fluid velocity
-        self.flow1 = body.gamma_flow_tangent - perimeter * flow_h
-        stream_t = c.tangents @ self.stream_body
-        self.relative_basis = body.motion_flow_tangent - body.motion_tangent
-        self.potential_basis = surface_integral(body.motion_flow_tangent, c.lengths)
-        self.potential0 = surface_integral(flow0 - stream_t, c.lengths)
-        self.potential1 = surface_integral(self.flow1, c.lengths)
-        self.flow0 = flow0
-        self.perimeter = perimeter
-        self.weights_force = body.weights_force
-        self.weights_moment = body.weights_moment
-        self._external_normal = ext_n
-        self._shed_normal = h_n
+            head = rest = np.zeros(body.count)
+        solved = body.solve(np.column_stack([head, rest]))
+        # phi_B = V . motion_potential + body0 + Gamma_b body1
+        self.body0 = -self.previous_bound * solved[:, 1] - body.body_potential(external_n)
+        self.body1 = -solved[:, 0]
+        self.flow0 = body.derivative(self.body0) + self.external_tangent
+        self.flow1 = body.derivative(self.body1)
+        self.relative_basis = body.motion_derivative - body.motion_tangent
+        self.potential0 = self.body0 + wake_potential
+        self._external_normal = external_n
+        self._ray = (head, rest)
         self.mode = (1 if body.options.kutta == "pressure" else 2) if shed else 0
+        #: (M, 2) the wake moved to the end of the step, world [BL], and how many of its
+        #: vortices the guard moved (set by UnsteadyFlow.prepare, used at its commit).
+        self.trial_wake = np.zeros((0, 2))
+        self.trial_guarded = 0
 
     def evaluate(self, velocity: np.ndarray) -> StepSolution:
         """The flow and loads for body velocity (u, v, omega) [BL/s, BL/s, rad/s], body frame."""
         vel = np.ascontiguousarray(velocity, dtype=np.float64)
         body = self.body
-        gamma, fallback, w, phi, pressure, fx, fy, moment = kernels.evaluate_step(
-            vel, self.relative_basis, self.flow0, self.flow1, self.potential_basis,
-            self.potential0, self.potential1, self.previous_potential, body.midpoints,
-            self.stream_body, self.dt, body.options.density, self.weights_force,
-            self.weights_moment, self.mode,
-        )  # fmt: skip
-        bound = gamma * self.perimeter
+        circulation, fallback, w, phi, pressure, fx, fy, moment = kernels.evaluate_step(
+            vel,
+            self.relative_basis,
+            self.flow0,
+            self.flow1,
+            body.motion_potential,
+            self.potential0,
+            self.body1,
+            self.history.history,
+            self.history.rate,
+            self.previous_bound,
+            body.midpoints,
+            self.stream_body,
+            body.options.density,
+            body.weights_force,
+            body.weights_moment,
+            self.mode,
+        )
+        sheet = w - self.external_tangent + vel @ body.motion_tangent
+        lengths = body.contour.lengths
+        sheet += (circulation - float(sheet @ lengths)) / body.contour.perimeter
         return StepSolution(
-            sigma=vel @ body.motion_sigma + self.sigma0 + gamma * self.sigma1,
-            gamma=gamma,
-            bound_circulation=bound,
-            shed_circulation=self.previous_bound - bound if self.shed else 0.0,
+            sigma=vel @ body.motion_normal - self._external_normal,
+            vorticity=sheet,
+            bound_circulation=circulation,
+            shed_circulation=self.previous_bound - circulation if self.shed else 0.0,
             tangential_velocity=w,
             potential=phi,
             pressure=pressure,
@@ -286,19 +335,30 @@ class StepSystem:
             kutta_fallback=bool(fallback),
         )
 
+    def body_part(self, solution: StepSolution, velocity: np.ndarray) -> np.ndarray:
+        """(N,) phi_B of a solution, the body's own potential (without the wake's)."""
+        return np.asarray(
+            np.asarray(velocity) @ self.body.motion_potential
+            + self.body0
+            + solution.bound_circulation * self.body1
+        )
+
     def penetration_residual(self, solution: StepSolution, velocity: np.ndarray) -> float:
-        """Largest |normal relative velocity| at the control points / largest normal term."""
+        """Residual of the discrete Green identity (the no-penetration problem that
+        phi_B solves), relative to its largest term."""
         body = self.body
-        vb_n = np.asarray(velocity) @ body.motion_normal
-        lhs = kernels.matrix_columns(body.source_normal, solution.sigma[:, None])[:, 0]
-        lhs = lhs + solution.gamma * body.vortex_normal
-        lhs = lhs + self._external_normal + solution.shed_circulation * self._shed_normal
-        scale = max(float(np.max(np.abs(vb_n - self._external_normal))), 1e-12)
-        return float(np.max(np.abs(lhs - vb_n))) / scale
+        phi_b = self.body_part(solution, velocity)
+        lhs = 0.5 * phi_b + body.doublet_potential @ phi_b
+        head, rest = self._ray
+        rhs = body.source_potential @ solution.sigma
+        rhs = rhs - solution.bound_circulation * head - self.previous_bound * rest
+        scale = max(float(np.max(np.abs(rhs))), float(np.max(np.abs(lhs))), 1e-12)
+        return float(np.max(np.abs(lhs - rhs))) / scale
 
     def check(self, solution: StepSolution, velocity: np.ndarray, step: int) -> None:
         """Raise SimulationError if the solution is non-finite or violates no-penetration."""
-        if not (np.all(np.isfinite(solution.pressure)) and math.isfinite(solution.gamma)):
+        finite = np.all(np.isfinite(solution.pressure))
+        if not (finite and math.isfinite(solution.bound_circulation)):
             raise SimulationError(f"step {step}: non-finite flow solution")
         residual = self.penetration_residual(solution, velocity)
         if not residual <= PENETRATION_TOLERANCE:

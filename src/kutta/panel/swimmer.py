@@ -33,7 +33,7 @@ import numpy as np
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
 from kutta.panel import geometry
-from kutta.panel.flow import UnsteadyFlow
+from kutta.panel.flow import UnsteadyFlow, adams_bashforth
 from kutta.panel.geometry import Contour
 from kutta.panel.solver import BodySolver, SolverOptions, StepSolution, StepSystem
 from kutta.panel.wake import rotation, to_world
@@ -42,6 +42,9 @@ from kutta.panel.wake import rotation, to_world
 FOILS = ("naca0018", "joukowski")
 #: Largest Newton iterations per step before the step is refused.
 _FD_STEP = 1e-7
+#: Iteration after which a step that has not converged rebuilds its Jacobian by finite
+#: differences (the one reused from earlier steps and updated by Broyden may be stale).
+_FRESH_JACOBIAN = 8
 #: Times a solver step whose body-fluid iteration fails is halved before giving up.
 _MAX_HALVINGS = 3
 
@@ -94,27 +97,26 @@ class SwimmerParams:
             object.__setattr__(self, name, checks.positive(name, getattr(self, name)))
         for name in ("damping_u", "damping_v", "damping_omega"):
             object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
-        object.__setattr__(self, "max_iterations",
-                           checks.positive_int("max_iterations", self.max_iterations))  # fmt: skip
+        object.__setattr__(
+            self, "max_iterations", checks.positive_int("max_iterations", self.max_iterations)
+        )
         if self.center_of_mass is not None:
             station = checks.finite("center_of_mass", self.center_of_mass)
             if not 0.0 < station < 1.0:
-                raise ParameterError(f"center_of_mass must be in (0, 1) chords from the "
-                                     f"leading edge, got {station!r}")  # fmt: skip
+                raise ParameterError(
+                    f"center_of_mass must be in (0, 1) chords from the "
+                    f"leading edge, got {station!r}"
+                )
             object.__setattr__(self, "center_of_mass", station)
-        options = SolverOptions(density=self.density, core_radius=self.core_radius,
-                                kutta=self.kutta)  # fmt: skip
+        options = SolverOptions(
+            density=self.density, core_radius=self.core_radius, kutta=self.kutta
+        )
         object.__setattr__(self, "solver", options)
 
-    @property
-    def mass_matrix(self) -> np.ndarray:
-        """(3, 3) diag(m, m, I)."""
-        return np.diag([self.mass, self.mass, self.inertia])
 
-    @property
-    def damping_matrix(self) -> np.ndarray:
-        """(3, 3) diag(c_u, c_v, c_omega)."""
-        return np.diag([self.damping_u, self.damping_v, self.damping_omega])
+def _copy(array: np.ndarray | None) -> np.ndarray | None:
+    """A copy of an optional array."""
+    return None if array is None else array.copy()
 
 
 def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -124,11 +126,13 @@ def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     det = a * (e * i - f * h) + b * (f * g - d * i) + c * (d * h - e * g)
     if det == 0.0 or not math.isfinite(det):
         return np.full(3, math.nan)
-    solution = np.array([
-        (e * i - f * h) * r0 + (c * h - b * i) * r1 + (b * f - c * e) * r2,
-        (f * g - d * i) * r0 + (a * i - c * g) * r1 + (c * d - a * f) * r2,
-        (d * h - e * g) * r0 + (b * g - a * h) * r1 + (a * e - b * d) * r2,
-    ])  # fmt: skip
+    solution = np.array(
+        [
+            (e * i - f * h) * r0 + (c * h - b * i) * r1 + (b * f - c * e) * r2,
+            (f * g - d * i) * r0 + (a * i - c * g) * r1 + (c * d - a * f) * r2,
+            (d * h - e * g) * r0 + (b * g - a * h) * r1 + (a * e - b * d) * r2,
+        ]
+    )
     return np.asarray(solution / det)
 
 
@@ -143,8 +147,13 @@ class Swimmer:
         substeps: solver steps per control interval (dt = control_dt / substeps).
     """
 
-    def __init__(self, params: SwimmerParams | None = None, geometry: Contour | None = None,
-                 control_dt: float = 0.1, substeps: int = 1) -> None:  # fmt: skip
+    def __init__(
+        self,
+        params: SwimmerParams | None = None,
+        geometry: Contour | None = None,
+        control_dt: float = 0.1,
+        substeps: int = 1,
+    ) -> None:
         self.params = params or SwimmerParams()
         chord = geometry if geometry is not None else default_geometry()
         if not chord.sharp_trailing_edge:
@@ -166,17 +175,37 @@ class Swimmer:
         """Start from ``initial_state`` (5,) = (u, omega, x, y, theta) with v = 0 and the
         attached flow of that motion (no circulation); None is rest at the origin,
         heading 0. Clears the wake."""
-        state = np.zeros(5) if initial_state is None else checks.finite_array(
-            "initial_state", initial_state, (5,))  # fmt: skip
+        if initial_state is None:
+            state = np.zeros(5)
+        else:
+            state = checks.finite_array("initial_state", initial_state, (5,))
         self._velocity = np.array([state[0], 0.0, state[1]])
-        self._previous_velocity = self._velocity.copy()
+        self._previous_velocity: np.ndarray | None = None
         self._position = np.array([state[2], state[3]])
         self._heading = float(state[4])
         self._last_rate: np.ndarray | None = None
         self._jacobian: np.ndarray | None = None
+        self._jacobian_key = (0.0, 0.0)
         self.flow.reset(self.body.attached_potential(self._velocity, np.zeros(2)))
         self._force = np.zeros(2)
         self._moment = 0.0
+        self.retries = 0
+
+    def state(self) -> dict[str, object]:
+        """A copy of everything the next steps depend on (body, history, flow), for
+        checking that a failed step changes nothing."""
+        return {
+            "velocity": self._velocity.copy(),
+            "previous_velocity": _copy(self._previous_velocity),
+            "position": self._position.copy(),
+            "heading": self._heading,
+            "last_rate": _copy(self._last_rate),
+            "jacobian": _copy(self._jacobian),
+            "jacobian_key": self._jacobian_key,
+            "force": self._force.copy(),
+            "moment": self._moment,
+            "flow": self.flow.state(),
+        }
 
     # --- state -------------------------------------------------------------------------
     @property
@@ -247,76 +276,99 @@ class Swimmer:
         """(2,) m times the velocity of C, world frame."""
         return np.asarray(self.params.mass * (rotation(self._heading) @ self._velocity[:2]))
 
-    # --- stepping ----------------------------------------------------------------------
+    # --- stepping ---------------------------------------------------------------------
     def step(self, torque: float) -> None:
         """Advance one control interval with ``torque`` held; SimulationError on failure."""
         tau = checks.finite("torque", torque)
         h = self.control_dt / self.substeps
         for _ in range(self.substeps):
-            self._refined_substep(tau, h, _MAX_HALVINGS)
+            self.solver_step(tau, h)
 
-    def _refined_substep(self, tau: float, h: float, halvings: int) -> None:
-        """One solver step of ``h``; if its body-fluid iteration fails, two of ``h / 2``.
+    def solver_step(self, torque: float, h: float, halvings: int = _MAX_HALVINGS) -> None:
+        """One solver step of ``h`` [s]; if its body-fluid iteration fails, two of ``h / 2``.
 
         A failed step changes nothing (its state is committed only once it converged), so
-        it can be retried with a smaller step, down to ``h / 2**halvings``; the error of
-        the last attempt is raised if even that fails.
+        it is retried from exactly the state before it, down to ``h / 2**halvings``; the
+        error of the last attempt is raised if even that fails.
         """
         try:
-            self._substep(tau, h)
+            self._attempt(torque, h)
         except SimulationError:
             if halvings == 0:
                 raise
-            self._jacobian = None  # the step size is part of the Jacobian
+            self.retries += 1
             for _ in range(2):
-                self._refined_substep(tau, h / 2.0, halvings - 1)
-            self._jacobian = None
+                self.solver_step(torque, h / 2.0, halvings - 1)
 
-    def _predict_pose(self, h: float) -> tuple[np.ndarray, float]:
-        rate = np.append(rotation(self._heading) @ self._velocity[:2], self._velocity[2])
-        last = self._last_rate
-        self._last_rate = rate
-        increment = h * rate if last is None else h * (1.5 * rate - 0.5 * last)
-        return self._position + increment[:2], self._heading + float(increment[2])
+    def _pose_rate(self) -> np.ndarray:
+        """(3,) world-frame rate of (x, y, theta) at the last committed step."""
+        return np.append(rotation(self._heading) @ self._velocity[:2], self._velocity[2])
 
-    def _residual(self, system: StepSystem, velocity: np.ndarray, tau: float,
-                  h: float) -> tuple[np.ndarray, StepSolution]:  # fmt: skip
+    def _history(self, h: float) -> tuple[float, np.ndarray, np.ndarray]:
+        """(rate, history, guess): dV/dt = rate V - history (BDF2, or backward Euler after
+        a reset), and the extrapolated first guess of the new velocity."""
+        previous = self._previous_velocity
+        if previous is None:
+            return 1.0 / h, self._velocity / h, self._velocity.copy()
+        ratio = h / self.flow.last_dt
+        c0 = (1.0 + 2.0 * ratio) / (1.0 + ratio)
+        old = (1.0 + ratio) * self._velocity - (ratio * ratio / (1.0 + ratio)) * previous
+        guess = self._velocity + ratio * (self._velocity - previous)
+        return c0 / h, old / h, guess
+
+    def _residual(
+        self, system: StepSystem, velocity: np.ndarray, tau: float, rate: float, history: np.ndarray
+    ) -> tuple[np.ndarray, StepSolution]:
         solution = system.evaluate(velocity)
         u, v, w = velocity
         m = self.params.mass
-        residual = self._mass_diagonal * (velocity - self._velocity) / h
+        residual = self._mass_diagonal * (rate * velocity - history)
         residual += self._damping_diagonal * velocity
         residual[0] -= m * w * v + solution.force[0]
         residual[1] += m * w * u - solution.force[1]
         residual[2] -= solution.moment + tau
         return residual, solution
 
-    def _fd_jacobian(self, system: StepSystem, velocity: np.ndarray, base: np.ndarray,
-                     tau: float, h: float) -> np.ndarray:  # fmt: skip
+    def _fd_jacobian(
+        self,
+        system: StepSystem,
+        velocity: np.ndarray,
+        base: np.ndarray,
+        tau: float,
+        rate: float,
+        history: np.ndarray,
+    ) -> np.ndarray:
         jac = np.empty((3, 3))
         for k in range(3):
             shifted = velocity.copy()
             delta = _FD_STEP * max(1.0, abs(velocity[k]))
             shifted[k] += delta
-            jac[:, k] = (self._residual(system, shifted, tau, h)[0] - base) / delta
+            jac[:, k] = (self._residual(system, shifted, tau, rate, history)[0] - base) / delta
         return jac
 
-    def _substep(self, tau: float, h: float) -> None:
+    def _attempt(self, tau: float, h: float) -> None:
+        """One solver step of ``h``; raises SimulationError, changing nothing, on failure."""
         step = self.flow.steps + 1
-        position, heading = self._predict_pose(h)
+        increment = adams_bashforth(h, self._pose_rate(), self._last_rate, self.flow.last_dt)
+        position = self._position + increment[:2]
+        heading = self._heading + float(increment[2])
         system = self.flow.prepare(position, heading, self._velocity, np.zeros(2), h)
-        velocity = 2.0 * self._velocity - self._previous_velocity  # linear extrapolation
+        rate, history, velocity = self._history(h)
+        key = (h, rate)
+        jacobian = (
+            None if self._jacobian is None or key != self._jacobian_key else (self._jacobian.copy())
+        )
         correction_size = math.inf
         last: tuple[np.ndarray, np.ndarray] | None = None
-        for _ in range(self.params.max_iterations):
-            residual, solution = self._residual(system, velocity, tau, h)
+        for iteration in range(self.params.max_iterations):
+            residual, solution = self._residual(system, velocity, tau, rate, history)
             self.iterations += 1
-            if self._jacobian is None:
-                self._jacobian = self._fd_jacobian(system, velocity, residual, tau, h)
+            if jacobian is None or iteration == _FRESH_JACOBIAN:
+                jacobian = self._fd_jacobian(system, velocity, residual, tau, rate, history)
             elif last is not None:  # Broyden's update of the reused Jacobian
                 dv, dr = velocity - last[0], residual - last[1]
-                self._jacobian += np.outer(dr - self._jacobian @ dv, dv) / float(dv @ dv)
-            correction = -_solve3(self._jacobian, residual)
+                jacobian += np.outer(dr - jacobian @ dv, dv) / float(dv @ dv)
+            correction = -_solve3(jacobian, residual)
             correction_size = float(np.max(np.abs(correction)))
             if not math.isfinite(correction_size) or correction_size < self.params.tolerance:
                 break
@@ -331,11 +383,15 @@ class Swimmer:
         if not math.isfinite(correction_size):
             raise SimulationError(f"step {step}: non-finite residual in the body equations")
         system.check(solution, velocity, step)
-        self.flow.commit(system, solution, position, heading, np.zeros(2))
-        self._previous_velocity = self._velocity
-        self._velocity, self._position, self._heading = velocity, position, heading
+        last_rate = self._pose_rate()
+        self.flow.commit(system, solution, position, heading, np.zeros(2), velocity)
+        self._previous_velocity, self._velocity = self._velocity, velocity
+        self._last_rate = last_rate
+        self._position, self._heading = position, heading
+        self._jacobian, self._jacobian_key = jacobian, key
         self._force, self._moment = solution.force.copy(), solution.moment
         self.last_solution = solution
+        self.last_system = system
 
 
 @dataclass(frozen=True)
@@ -372,11 +428,18 @@ class ForcedRun:
     steps: int
 
 
-def simulate_forced(params: SwimmerParams | None, amplitude: float, duration: float,
-                    control_dt: float = 0.1, substeps: int = 1,
-                    geometry: Contour | None = None, frequency: float = 1.0,
-                    snapshot_every: int = 0, swimmer: Swimmer | None = None,
-                    progress: bool = False) -> ForcedRun:  # fmt: skip
+def simulate_forced(
+    params: SwimmerParams | None,
+    amplitude: float,
+    duration: float,
+    control_dt: float = 0.1,
+    substeps: int = 1,
+    geometry: Contour | None = None,
+    frequency: float = 1.0,
+    snapshot_every: int = 0,
+    swimmer: Swimmer | None = None,
+    progress: bool = False,
+) -> ForcedRun:
     """Swim from rest under tau = amplitude sin(frequency t), held per control step.
 
     Args:
@@ -418,12 +481,24 @@ def simulate_forced(params: SwimmerParams | None, amplitude: float, duration: fl
     wall = clock.perf_counter() - start
     cols = states.T
     return ForcedRun(
-        t=cols[0], u=cols[1], v=cols[2], omega=cols[3], x=cols[4], y=cols[5], theta=cols[6],
-        tau=tau, force=force, moment=moment, bound_circulation=bound,
-        wake_positions=sim.wake_positions, wake_circulations=sim.wake_circulations,
-        snapshot_times=np.array(snap_t), snapshot_sizes=np.array([len(g) for g in snap_g],
-                                                                 dtype=np.int64),
+        t=cols[0],
+        u=cols[1],
+        v=cols[2],
+        omega=cols[3],
+        x=cols[4],
+        y=cols[5],
+        theta=cols[6],
+        tau=tau,
+        force=force,
+        moment=moment,
+        bound_circulation=bound,
+        wake_positions=sim.wake_positions,
+        wake_circulations=sim.wake_circulations,
+        snapshot_times=np.array(snap_t),
+        snapshot_sizes=np.array([len(g) for g in snap_g], dtype=np.int64),
         snapshot_positions=np.concatenate(snap_p) if snap_p else np.zeros((0, 2)),
         snapshot_circulations=np.concatenate(snap_g) if snap_g else np.zeros(0),
-        wall_seconds=wall, iterations=sim.iterations - start_iterations, steps=steps,
-    )  # fmt: skip
+        wall_seconds=wall,
+        iterations=sim.iterations - start_iterations,
+        steps=steps,
+    )

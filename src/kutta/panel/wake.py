@@ -69,24 +69,16 @@ class Wake:
         self._circulations[self._size] = circulation
         self._size += 1
 
-    def displace(self, displacement: np.ndarray) -> None:
-        """Move every vortex by ``displacement`` (M, 2) world [BL]; refuse non-finite moves."""
-        if not np.all(np.isfinite(displacement)):
-            raise SimulationError("wake convection produced a non-finite vortex velocity")
-        self._positions[: self._size] += displacement
-
     def impulse(self) -> np.ndarray:
         """(2,) sum of Gamma_k (y_k, -x_k) [BL^3/s], the wake's fluid impulse per density."""
         p, g = self.positions, self.circulations
         return np.array([float(np.sum(g * p[:, 1])), -float(np.sum(g * p[:, 0]))])
 
-    def copy(self) -> Wake:
-        """An independent copy."""
-        other = Wake(self._positions.shape[0])
-        other._positions[:] = self._positions
-        other._circulations[:] = self._circulations
-        other._size = self._size
-        return other
+    def replace_positions(self, positions: np.ndarray) -> None:
+        """Set every vortex position to ``positions`` (M, 2) world [BL]; refuse non-finite."""
+        if positions.shape != (self._size, 2) or not np.all(np.isfinite(positions)):
+            raise SimulationError("wake convection produced a non-finite vortex position")
+        self._positions[: self._size] = positions
 
 
 def to_body(points_world: np.ndarray, position: np.ndarray, heading: float) -> np.ndarray:
@@ -99,38 +91,58 @@ def to_world(points_body: np.ndarray, position: np.ndarray, heading: float) -> n
     return np.asarray(points_body @ rotation(heading).T + position)
 
 
-def guard(wake: Wake, nodes_body: np.ndarray, position: np.ndarray, heading: float,
-          min_distance: float, exclusion_radius: float) -> int:  # fmt: skip
-    """Keep the wake outside the body at its current pose; return how many vortices moved.
+def guard(
+    positions_world: np.ndarray,
+    nodes_body: np.ndarray,
+    position: np.ndarray,
+    heading: float,
+    min_distance: float,
+    exclusion_radius: float,
+) -> int:
+    """Keep vortices (M, 2) world [BL] outside the body at its pose; they are moved in place.
 
     Vortices inside the contour, or nearer than ``min_distance`` [BL] to it (except within
     ``exclusion_radius`` of the trailing edge, node 0, where they are shed), are put back at
-    ``min_distance`` along the nearest panel's outward normal.
+    ``min_distance`` along the nearest panel's outward normal. Returns how many moved.
     """
-    if wake.size == 0:
+    if positions_world.shape[0] == 0:
         return 0
-    body_points = np.ascontiguousarray(to_body(wake.positions, position, heading))
-    moved = kernels.guard_points(nodes_body, body_points, min_distance, nodes_body[0],
-                                 exclusion_radius)  # fmt: skip
+    body_points = np.ascontiguousarray(to_body(positions_world, position, heading))
+    moved = kernels.guard_points(
+        nodes_body, body_points, min_distance, nodes_body[0], exclusion_radius
+    )
     if moved:
-        wake.positions[:] = to_world(body_points, position, heading)
+        positions_world[:] = to_world(body_points, position, heading)
     return int(moved)
 
 
-def velocities(wake: Wake, nodes_body: np.ndarray, sigma: np.ndarray, gamma: float,
-               position: np.ndarray, heading: float, stream_world: np.ndarray,
-               core_radius: float, center_body: np.ndarray,
-               far_radius: float) -> np.ndarray:  # fmt: skip
-    """(M, 2) world velocity [BL/s] of every wake vortex: body panels + wake + free stream."""
-    if wake.size == 0:
+def velocities(
+    positions: np.ndarray,
+    circulations: np.ndarray,
+    nodes_body: np.ndarray,
+    sigma: np.ndarray,
+    gamma: np.ndarray,
+    position: np.ndarray,
+    heading: float,
+    stream_world: np.ndarray,
+    core_radius: float,
+    center_body: np.ndarray,
+    far_radius: float,
+) -> np.ndarray:
+    """(M, 2) world velocity [BL/s] of vortices (M, 2) world [BL] with circulations (M,):
+    body panels + the vortices themselves + free stream.
+
+    ``sigma`` and ``gamma`` (N,) are the body panels' source and vortex strengths [BL/s];
+    the body sits at ``position`` (2,) world with ``heading`` [rad].
+    """
+    if positions.shape[0] == 0:
         return np.zeros((0, 2))
-    body_points = np.ascontiguousarray(to_body(wake.positions, position, heading))
-    from_body = kernels.body_velocity(nodes_body, sigma, gamma, body_points, center_body,
-                                      far_radius)  # fmt: skip
+    body_points = np.ascontiguousarray(to_body(positions, position, heading))
+    from_body = kernels.body_velocity(
+        nodes_body, sigma, gamma, body_points, center_body, far_radius
+    )
     world = from_body @ rotation(heading).T
     world += kernels.vortex_self_velocity(
-        np.ascontiguousarray(wake.positions),
-        np.ascontiguousarray(wake.circulations),
-        core_radius * core_radius,
+        np.ascontiguousarray(positions), np.ascontiguousarray(circulations), core_radius**2
     )
     return np.asarray(world + stream_world)

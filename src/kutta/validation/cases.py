@@ -49,8 +49,14 @@ class CaseResult:
 
     def row(self) -> dict[str, object]:
         """A JSON-ready summary."""
-        return {"case": self.name, "kutta": self.value, "reference": self.reference,
-                "error": self.error, "tolerance": self.tolerance, "ok": self.passed}  # fmt: skip
+        return {
+            "case": self.name,
+            "kutta": self.value,
+            "reference": self.reference,
+            "error": self.error,
+            "tolerance": self.tolerance,
+            "ok": self.passed,
+        }
 
 
 def _relative(value: float, reference: float) -> float:
@@ -65,13 +71,20 @@ def karman_trefftz_lift(quick: bool = False) -> CaseResult:
     exact = foil.exact_lift_coefficient(ALPHA)
     # finite TE angle: converges fast, 0.14 % low at 400 panels, 0.3 % at 200
     tolerance = 0.005 if quick else 0.003
-    return CaseResult("karman-trefftz CL", flow.lift_coefficient, exact,
-                      _relative(flow.lift_coefficient, exact), tolerance,
-                      f"steady, {panels} panels, pressure lift", {})  # fmt: skip
+    return CaseResult(
+        "karman-trefftz CL",
+        flow.lift_coefficient,
+        exact,
+        _relative(flow.lift_coefficient, exact),
+        tolerance,
+        f"steady, {panels} panels, pressure lift",
+        {},
+    )
 
 
-def joukowski_exact_cp(foil: geometry.MappedFoil, alpha: float,
-                       samples: int = 400) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def joukowski_exact_cp(
+    foil: geometry.MappedFoil, alpha: float, samples: int = 400
+) -> tuple[np.ndarray, np.ndarray]:
     """(x/c, Cp) of the exact Kutta flow past a Joukowski foil (VALIDATION.md formula)."""
     radius, a = foil.radius, foil.trailing_edge_z.real / 2.0
     centre = -(radius - a)
@@ -79,8 +92,11 @@ def joukowski_exact_cp(foil: geometry.MappedFoil, alpha: float,
     zeta = radius * np.exp(1j * angle)  # relative to the circle centre
     w = zeta + centre
     circulation = 4.0 * math.pi * radius * math.sin(alpha)
-    dwdz = (np.exp(-1j * alpha) - radius**2 * np.exp(1j * alpha) / zeta**2
-            + 1j * circulation / (2.0 * math.pi * zeta))  # fmt: skip
+    dwdz = (
+        np.exp(-1j * alpha)
+        - radius**2 * np.exp(1j * alpha) / zeta**2
+        + 1j * circulation / (2.0 * math.pi * zeta)
+    )
     speed = np.abs(dwdz) / np.abs(1.0 - a**2 / w**2)
     z = w + a**2 / w
     return (z.real - foil.leading_edge_z.real) / foil.scale, 1.0 - speed**2
@@ -93,13 +109,24 @@ def joukowski_lift(quick: bool = False) -> CaseResult:
     flow = steady_flow(BodySolver(foil.contour), ALPHA)
     exact = foil.exact_lift_coefficient(ALPHA)
     x_exact, cp_exact = joukowski_exact_cp(foil, ALPHA)
-    # cusped TE: midpoint Kutta converges slowly, 2.5 % low at 200 panels, 0.9 % at 800
-    tolerance = 0.03 if quick else 0.012
-    arrays = {"x": foil.contour.midpoints[:, 0], "cp": flow.pressure_coefficient,
-              "x_exact": x_exact, "cp_exact": cp_exact}  # fmt: skip
-    return CaseResult("joukowski CL", flow.circulation_lift_coefficient, exact,
-                      _relative(flow.circulation_lift_coefficient, exact), tolerance,
-                      f"steady, {panels} panels, Kutta-Joukowski lift", arrays)  # fmt: skip
+    # cusped TE: with the potential from Green's identity and the TE-clustered spacing,
+    # 0.28 % low at 200 panels and 0.13 % at 800 (the velocity-based solver: 2.5 %, 0.9 %)
+    tolerance = 0.005 if quick else 0.003
+    arrays = {
+        "x": foil.contour.midpoints[:, 0],
+        "cp": flow.pressure_coefficient,
+        "x_exact": x_exact,
+        "cp_exact": cp_exact,
+    }
+    return CaseResult(
+        "joukowski CL",
+        flow.circulation_lift_coefficient,
+        exact,
+        _relative(flow.circulation_lift_coefficient, exact),
+        tolerance,
+        f"steady, {panels} panels, Kutta-Joukowski lift",
+        arrays,
+    )
 
 
 def naca0018_lift(quick: bool = False) -> CaseResult:
@@ -107,9 +134,15 @@ def naca0018_lift(quick: bool = False) -> CaseResult:
     panels = 200 if quick else 400
     flow = steady_flow(BodySolver(geometry.naca_symmetric(0.18, panels)), ALPHA)
     # the reference is quoted to 3 digits: 0.5 % covers it and the panel count
-    return CaseResult("naca0018 CL", flow.lift_coefficient, NACA0018_CL,
-                      _relative(flow.lift_coefficient, NACA0018_CL), 0.005,
-                      f"steady, {panels} panels", {})  # fmt: skip
+    return CaseResult(
+        "naca0018 CL",
+        flow.lift_coefficient,
+        NACA0018_CL,
+        _relative(flow.lift_coefficient, NACA0018_CL),
+        0.005,
+        f"steady, {panels} panels",
+        {},
+    )
 
 
 def pressure_against_circulation(quick: bool = False) -> CaseResult:
@@ -117,10 +150,15 @@ def pressure_against_circulation(quick: bool = False) -> CaseResult:
     panels = 200 if quick else 400
     flow = steady_flow(BodySolver(geometry.naca_symmetric(0.18, panels)), ALPHA)
     # VALIDATION.md: the two should agree within about 0.5 %
-    return CaseResult("pressure vs KJ", flow.lift_coefficient,
-                      flow.circulation_lift_coefficient,
-                      _relative(flow.lift_coefficient, flow.circulation_lift_coefficient),
-                      0.005, f"NACA 0018, {panels} panels", {})  # fmt: skip
+    return CaseResult(
+        "pressure vs KJ",
+        flow.lift_coefficient,
+        flow.circulation_lift_coefficient,
+        _relative(flow.lift_coefficient, flow.circulation_lift_coefficient),
+        0.005,
+        f"NACA 0018, {panels} panels",
+        {},
+    )
 
 
 def symmetric_zero_lift(quick: bool = False) -> CaseResult:
@@ -129,11 +167,15 @@ def symmetric_zero_lift(quick: bool = False) -> CaseResult:
     steady = steady_flow(BodySolver(contour), 0.0)
     motion = HarmonicMotion(1.0, 0.0, surge_amplitude=0.2, frequency=2.0)
     run = simulate_prescribed(contour, motion, 1.0 if quick else 4.0, 0.05)
-    worst = max(abs(steady.lift_coefficient), float(np.max(np.abs(run.lift_coefficient))),
-                float(np.max(np.abs(run.moment_coefficient))))  # fmt: skip
+    worst = max(
+        abs(steady.lift_coefficient),
+        float(np.max(np.abs(run.lift_coefficient))),
+        float(np.max(np.abs(run.moment_coefficient))),
+    )
     # symmetric to round-off
-    return CaseResult("symmetric zero lift", worst, 0.0, worst, 1e-10,
-                      "max |CL|, |CM| steady and surging", {})  # fmt: skip
+    return CaseResult(
+        "symmetric zero lift", worst, 0.0, worst, 1e-10, "max |CL|, |CM| steady and surging", {}
+    )
 
 
 def wagner(quick: bool = False) -> CaseResult:
@@ -149,11 +191,17 @@ def wagner(quick: bool = False) -> CaseResult:
     errors = np.interp(WAGNER_S[check], s, ratio) / WAGNER_PHI[check] - 1.0
     worst = float(errors[np.argmax(np.abs(errors))])
     arrays = {"s": s, "ratio": ratio, "s_exact": WAGNER_S, "phi_exact": WAGNER_PHI}
-    # VALIDATION.md: a panel method should be within about 3 % for s >= 1
+    # VALIDATION.md: a panel method should be within about 3 % for s >= 1; measured 0.3 %
     description = f"worst relative error of L/L_steady, 1 <= s <= {s_end:g}"
-    return CaseResult("wagner", float(np.interp(s_end, s, ratio)),
-                      float(np.interp(s_end, WAGNER_S, WAGNER_PHI)), worst, 0.03,
-                      description, arrays)  # fmt: skip
+    return CaseResult(
+        "wagner",
+        float(np.interp(s_end, s, ratio)),
+        float(np.interp(s_end, WAGNER_S, WAGNER_PHI)),
+        worst,
+        0.01,
+        description,
+        arrays,
+    )
 
 
 def ellipse_translation_added_mass(quick: bool = False) -> CaseResult:
@@ -162,29 +210,46 @@ def ellipse_translation_added_mass(quick: bool = False) -> CaseResult:
     errors = [_relative(matrix[0, 0], math.pi * 0.01), _relative(matrix[1, 1], math.pi * 0.25)]
     worst = max(errors, key=abs)
     # the issue's tolerance for translation
-    return CaseResult("ellipse m11, m22", float(matrix[1, 1]), math.pi * 0.25, worst, 0.005,
-                      "worst of m11, m22", {})  # fmt: skip
+    return CaseResult(
+        "ellipse m11, m22",
+        float(matrix[1, 1]),
+        math.pi * 0.25,
+        worst,
+        0.005,
+        "worst of m11, m22",
+        {},
+    )
 
 
 def ellipse_rotation_added_mass(quick: bool = False) -> CaseResult:
-    """m66 of the ellipse: error against rho pi (a^2 - b^2)^2 / 8 falls as 1 / N."""
+    """m66 of the ellipse: error against rho pi (a^2 - b^2)^2 / 8 falls as 1 / N^2."""
     counts = np.array([50, 100, 200] if quick else [50, 100, 200, 400, 800])
     exact = math.pi * (0.25 - 0.01) ** 2 / 8.0
-    values = np.array([added_mass(BodySolver(geometry.ellipse(0.5, 0.1, int(n))))[2, 2]
-                       for n in counts])  # fmt: skip
+    values = np.array(
+        [added_mass(BodySolver(geometry.ellipse(0.5, 0.1, int(n))))[2, 2] for n in counts]
+    )
     errors = np.abs(values / exact - 1.0)
     order = float(np.polyfit(np.log(counts), np.log(errors), 1)[0])
     arrays = {"panels": counts, "m66": values, "exact": np.full(counts.shape, exact)}
-    # first order in N expected (VALIDATION.md): observed order within 0.3 of -1
-    return CaseResult("ellipse m66 order", order, -1.0, order + 1.0, 0.3,
-                      f"convergence order of m66, N = {counts.tolist()}", arrays)  # fmt: skip
+    # the potential from Green's identity converges at second order: observed order within
+    # 0.2 of -2 (the surface-integrated potential of the earlier solver gave -1)
+    return CaseResult(
+        "ellipse m66 order",
+        order,
+        -2.0,
+        order + 2.0,
+        0.2,
+        f"convergence order of m66, N = {counts.tolist()}",
+        arrays,
+    )
 
 
 def kelvin(quick: bool = False) -> CaseResult:
     """Bound plus wake circulation of a heaving and pitching NACA 0018 stays 0."""
     motion = HarmonicMotion(1.0, 0.05, 0.3, 0.3, frequency=2.0)
-    run = simulate_prescribed(geometry.naca_symmetric(0.18, 100), motion,
-                              2.0 if quick else 10.0, 0.05)  # fmt: skip
+    run = simulate_prescribed(
+        geometry.naca_symmetric(0.18, 100), motion, 2.0 if quick else 10.0, 0.05
+    )
     worst = float(np.max(np.abs(run.total_circulation)))
     # round-off of sums of O(1) circulations
     return CaseResult("kelvin", worst, 0.0, worst, 1e-12, "max |bound + wake circulation|", {})
@@ -208,29 +273,40 @@ def frame_invariance(quick: bool = False) -> CaseResult:
             stream = turn_matrix @ np.array([1.0, 0.0])
             system = flow.prepare(position, heading, velocity, stream, 0.05)
             solution = system.evaluate(velocity)
-            flow.commit(system, solution, position, heading, stream)
+            flow.commit(system, solution, position, heading, stream, velocity)
             loads.append([*solution.force, solution.moment])
         histories.append(np.array(loads))
     worst = float(np.max(np.abs(histories[0] - histories[1])))
     # round-off accumulated over the steps
-    return CaseResult("frame invariance", worst, 0.0, worst, 1e-9,
-                      "max body-frame force difference, moved and turned", {})  # fmt: skip
+    return CaseResult(
+        "frame invariance",
+        worst,
+        0.0,
+        worst,
+        1e-9,
+        "max body-frame force difference, moved and turned",
+        {},
+    )
 
 
 def momentum_drift(panels: int, steps: int, substeps: int = 1) -> float:
     """max |P_body + P_fluid| / max |P_body| of a free NACA 0018 from rest under
     tau = sin t, no dissipation (the total must stay 0), control dt 0.1 s, m = 0.5, I = 1
     (fixed here so that the measured figures do not move with the swimmer's defaults)."""
-    params = SwimmerParams(mass=0.5, inertia=1.0, damping_u=0.0, damping_v=0.0,
-                           damping_omega=0.0)  # fmt: skip
+    params = SwimmerParams(mass=0.5, inertia=1.0, damping_u=0.0, damping_v=0.0, damping_omega=0.0)
     swimmer = Swimmer(params, geometry.naca_symmetric(0.18, panels), 0.1, substeps)
     totals, bodies = [], []
     for k in range(steps):
         swimmer.step(math.sin(0.1 * k))
         solution = swimmer.last_solution
         body = swimmer.body_momentum()
-        fluid = bound_impulse(swimmer.body, solution.potential, solution.bound_circulation,
-                              np.array([swimmer.x, swimmer.y]), swimmer.theta)  # fmt: skip
+        fluid = bound_impulse(
+            swimmer.body,
+            solution.potential,
+            solution.bound_circulation,
+            np.array([swimmer.x, swimmer.y]),
+            swimmer.theta,
+        )
         totals.append(body + fluid + params.density * swimmer.flow.wake.impulse())
         bodies.append(body)
     return float(np.max(np.abs(totals)) / np.max(np.abs(bodies)))
@@ -240,19 +316,34 @@ def momentum(quick: bool = False) -> CaseResult:
     """Free body, no dissipation, internal torque only: body + fluid momentum stays 0."""
     panels = 100 if quick else 400
     worst = momentum_drift(panels, 50 if quick else 100)
-    # Kelvin-consistent impulse (loads.bound_impulse); over 10 s at dt = 0.1 measured
-    # 6.6 % at 100 panels, 5.4 % at 200, 4.8 % at 400 (dt's share grows with N: 3.5 % at
-    # 100 panels and 1.8 % at 200 with 8 substeps); 7.8 % over 5 s at 100 panels
-    return CaseResult("momentum", worst, 0.0, worst, 0.09 if quick else 0.055,
-                      f"max |P_body + P_fluid| / max |P_body|, {panels} panels", {})  # fmt: skip
+    # Kelvin-consistent impulse (loads.bound_impulse); measured 2.0 % over 10 s at 400
+    # panels and 5.0 % over 5 s at 100 panels, dt = 0.1 (the earlier solver: 4.8 % and
+    # 7.8 %; the error is mostly the time step's: docs/convergence.md, "Momentum")
+    return CaseResult(
+        "momentum",
+        worst,
+        0.0,
+        worst,
+        0.06 if quick else 0.03,
+        f"max |P_body + P_fluid| / max |P_body|, {panels} panels",
+        {},
+    )
 
 
 #: Every case, in the order ``kutta validate`` runs them.
 CASES: tuple[Callable[[bool], CaseResult], ...] = (
-    karman_trefftz_lift, joukowski_lift, naca0018_lift, pressure_against_circulation,
-    symmetric_zero_lift, wagner, ellipse_translation_added_mass, ellipse_rotation_added_mass,
-    kelvin, frame_invariance, momentum,
-)  # fmt: skip
+    karman_trefftz_lift,
+    joukowski_lift,
+    naca0018_lift,
+    pressure_against_circulation,
+    symmetric_zero_lift,
+    wagner,
+    ellipse_translation_added_mass,
+    ellipse_rotation_added_mass,
+    kelvin,
+    frame_invariance,
+    momentum,
+)
 
 
 def run_all(quick: bool = False) -> list[CaseResult]:

@@ -13,8 +13,21 @@ from kutta.fileio import load_npz
 
 
 def test_swim_writes_trajectory_wake_figure_and_json(tmp_path: Path) -> None:
-    result = CliRunner().invoke(app, ["swim", "--duration", "2", "--window", "1", "--panels",
-                                      "40", "--out", str(tmp_path), "--json"])  # fmt: skip
+    result = CliRunner().invoke(
+        app,
+        [
+            "swim",
+            "--duration",
+            "2",
+            "--window",
+            "1",
+            "--panels",
+            "60",
+            "--out",
+            str(tmp_path),
+            "--json",
+        ],
+    )
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output)
     for key in ("mean_u", "u_amplitude", "omega_amplitude", "period", "steps", "wall_seconds"):

@@ -33,8 +33,7 @@ def test_an_integrator_of_omega_squared_is_an_open_figure_eight() -> None:
 
 
 @pytest.mark.parametrize(("sign", "lag"), [(1.0, 0.0), (-1.0, 180.0)])
-def test_u_in_phase_with_plus_or_minus_omega_squared_is_a_crescent(sign: float,
-                                                                   lag: float) -> None:  # fmt: skip
+def test_u_in_phase_with_plus_or_minus_omega_squared_is_a_crescent(sign: float, lag: float) -> None:
     t = np.linspace(0.0, 60.0, 6001)
     omega = 0.8 * np.sin(t)
     shape = cycle_shape(t, 0.6 + sign * 0.1 * omega**2, omega, 12.0 * math.pi)

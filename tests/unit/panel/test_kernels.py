@@ -20,10 +20,12 @@ def test_a_tiny_panel_is_a_point_source_and_vortex() -> None:
     r = point[0] - 0.5 * (start + end)
     source = 0.01 * r / (2 * math.pi * (r @ r))
     swirl = 0.01 * np.array([-r[1], r[0]]) / (2 * math.pi * (r @ r))
-    np.testing.assert_allclose(kernels.panel_velocity(point, start, end, 1.0, 0.0)[0], source,
-                               rtol=POINT_LIMIT)  # fmt: skip
-    np.testing.assert_allclose(kernels.panel_velocity(point, start, end, 0.0, 1.0)[0], swirl,
-                               rtol=POINT_LIMIT)  # fmt: skip
+    np.testing.assert_allclose(
+        kernels.panel_velocity(point, start, end, 1.0, 0.0)[0], source, rtol=POINT_LIMIT
+    )
+    np.testing.assert_allclose(
+        kernels.panel_velocity(point, start, end, 0.0, 1.0)[0], swirl, rtol=POINT_LIMIT
+    )
 
 
 def test_panel_velocity_jumps_by_half_the_strengths_across_the_panel() -> None:
@@ -37,7 +39,9 @@ def test_multipole_and_quadrature_match_the_exact_panel_sum() -> None:
     contour = geometry.naca_symmetric(0.18, 60)
     sigma = np.random.default_rng(3).normal(size=60)
     points = np.array([[3.0, 0.5], [-1.5, 1.0], [0.5, 0.4], [1.2, -0.05]])
-    fast = kernels.body_velocity(contour.nodes, sigma, 0.4, points, contour.centroid, 1.5)
+    fast = kernels.body_velocity(
+        contour.nodes, sigma, np.full(60, 0.4), points, contour.centroid, 1.5
+    )
     exact = sum(
         kernels.panel_velocity(points, contour.nodes[j], contour.nodes[j + 1], sigma[j], 0.4)
         for j in range(60)

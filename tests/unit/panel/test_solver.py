@@ -20,13 +20,18 @@ ADDED_MASS = 1e-3
 ACCELERATION_FORCE = 1e-2
 #: Round-off.
 ROUND_OFF = 1e-10
+#: Steady pressure force on an ellipse at 100 panels (d'Alembert's zero, discretised).
+DALEMBERT = 5e-4
 
 
 def test_steady_flow_past_an_ellipse_without_kutta_has_no_force() -> None:
-    flow = steady_flow(BodySolver(geometry.ellipse(0.5, 0.2, 100)), 0.3)
-    assert abs(flow.lift_coefficient) < ROUND_OFF
-    assert abs(flow.drag_coefficient) < ROUND_OFF
-    assert flow.circulation == 0.0
+    # d'Alembert holds in the limit: the pressure force of the discrete flow is a
+    # discretisation error, 4e-4 at 100 panels, falling faster than second order
+    coarse, fine = (steady_flow(BodySolver(geometry.ellipse(0.5, 0.2, n)), 0.3) for n in (100, 200))
+    assert max(abs(coarse.lift_coefficient), abs(coarse.drag_coefficient)) < DALEMBERT
+    for name in ("lift_coefficient", "drag_coefficient"):
+        assert abs(getattr(fine, name)) < abs(getattr(coarse, name)) / 4.0
+    assert coarse.circulation == 0.0
 
 
 def test_accelerating_ellipse_feels_minus_added_mass_times_acceleration() -> None:
@@ -38,10 +43,11 @@ def test_accelerating_ellipse_feels_minus_added_mass_times_acceleration() -> Non
     # sway v = sin t from rest: the pressure force is -m22 dv/dt (no wake, no circulation)
     for k in range(1, 101):
         velocity = np.array([0.0, math.sin(k * dt), 0.0])
-        system = flow.prepare(np.array([0.0, 1.0 - math.cos(k * dt)]), 0.0, velocity,
-                              np.zeros(2), dt)  # fmt: skip
+        system = flow.prepare(
+            np.array([0.0, 1.0 - math.cos(k * dt)]), 0.0, velocity, np.zeros(2), dt
+        )
         solution = system.evaluate(velocity)
-        flow.commit(system, solution, np.zeros(2), 0.0, np.zeros(2))
+        flow.commit(system, solution, np.zeros(2), 0.0, np.zeros(2), velocity)
     expected = -mass[1, 1] * math.cos(100 * dt)
     assert solution.force[1] == pytest.approx(expected, rel=ACCELERATION_FORCE)
     assert flow.wake.size == 0
@@ -56,16 +62,19 @@ def test_steady_translation_feels_the_munk_moment() -> None:
     system = flow.prepare(np.zeros(2), 0.0, velocity, np.zeros(2), 0.1)
     solution = system.evaluate(velocity)
     munk = (mass[0, 0] - mass[1, 1]) * velocity[0] * velocity[1]
-    assert solution.moment == pytest.approx(munk, rel=ADDED_MASS * 5)
-    np.testing.assert_allclose(solution.force, 0.0, atol=1e-9)
+    # second order in the panel count: 0.05 % at 200 panels
+    assert solution.moment == pytest.approx(munk, rel=ADDED_MASS)
+    # no force in steady translation (d'Alembert), to the discretisation: 2e-4 at 200 panels
+    np.testing.assert_allclose(solution.force, 0.0, atol=DALEMBERT)
 
 
 @pytest.mark.parametrize("kutta", ["pressure", "velocity"])
 def test_heaving_foil_meets_no_penetration_and_its_kutta_condition(kutta: str) -> None:
     contour = geometry.naca_symmetric(0.12, 80)
     options = SolverOptions(kutta=kutta)
-    run = simulate_prescribed(contour, HarmonicMotion(1.0, 0.0, 0.2, frequency=2.0), 1.0,
-                              0.05, options)  # fmt: skip
+    run = simulate_prescribed(
+        contour, HarmonicMotion(1.0, 0.0, 0.2, frequency=2.0), 1.0, 0.05, options
+    )
     assert np.all(np.isfinite(run.lift_coefficient))
     assert np.max(np.abs(run.total_circulation)) < ROUND_OFF
     # heave up-down symmetric about the mean: lift changes sign
@@ -81,7 +90,7 @@ def test_pressure_kutta_condition_equalises_the_trailing_edge_pressures() -> Non
         solution = system.evaluate(velocity)
         scale = float(np.max(np.abs(solution.pressure)))
         assert abs(solution.kutta_residual) < 1e-9 * scale
-        flow.commit(system, solution, np.zeros(2), 0.05 * k, np.array([1.0, 0.0]))
+        flow.commit(system, solution, np.zeros(2), 0.05 * k, np.array([1.0, 0.0]), velocity)
 
 
 @pytest.mark.parametrize(

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import copy
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from kutta.errors import ParameterError, SimulationError
 from kutta.panel import geometry
+from kutta.panel.flow import FlowState
 from kutta.panel.swimmer import Swimmer, SwimmerParams, simulate_forced
 
 #: Kelvin's theorem: bound + wake circulation stays 0, to round-off.
@@ -18,8 +21,9 @@ ROUND_OFF = 1e-12
 def exploration_torques(seed: int, steps: int) -> np.ndarray:
     """RL exploration: epsilon-greedy draws of sd 3 through 4 tanh(a / 4), noise of 0.2."""
     rng = np.random.default_rng(seed)
-    raw = np.where(rng.random(steps) < 0.2, rng.normal(0.0, 3.0, steps),
-                   2.0 * np.sin(0.1 * np.arange(steps)))  # fmt: skip
+    raw = np.where(
+        rng.random(steps) < 0.2, rng.normal(0.0, 3.0, steps), 2.0 * np.sin(0.1 * np.arange(steps))
+    )
     return np.asarray(np.clip(4.0 * np.tanh(raw / 4.0) + rng.normal(0.0, 0.2, steps), -4, 4))
 
 
@@ -38,7 +42,12 @@ def test_swimmer_api_shapes_and_reset() -> None:
     swimmer.reset(np.array([0.5, 0.1, 2.0, -1.0, 0.3]))
     assert swimmer.wake_positions.shape == (0, 2)
     assert (swimmer.u, swimmer.omega, swimmer.x, swimmer.y, swimmer.theta) == (
-        0.5, 0.1, 2.0, -1.0, 0.3)  # fmt: skip
+        0.5,
+        0.1,
+        2.0,
+        -1.0,
+        0.3,
+    )
 
 
 def test_positive_torque_turns_the_swimmer_counter_clockwise() -> None:
@@ -86,9 +95,15 @@ def test_non_finite_torque_is_refused() -> None:
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("mass", 0.0), ("inertia", -1.0), ("damping_u", -0.1),
-                         ("max_iterations", 0), ("kutta", "none")],
-)  # fmt: skip
+    ("field", "value"),
+    [
+        ("mass", 0.0),
+        ("inertia", -1.0),
+        ("damping_u", -0.1),
+        ("max_iterations", 0),
+        ("kutta", "none"),
+    ],
+)
 def test_invalid_swimmer_params_are_refused(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=field):
         SwimmerParams(**{field: value})  # type: ignore[arg-type]
@@ -99,29 +114,80 @@ def test_geometry_without_a_trailing_edge_is_refused() -> None:
         Swimmer(geometry=geometry.ellipse())
 
 
-def test_a_failed_solver_step_is_retried_as_two_half_steps(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A step of 0.1 s that does not converge becomes two of 0.05 s; time still advances."""
-    from kutta.errors import SimulationError
-    from kutta.panel.swimmer import Swimmer
+def _same_state(first: dict[str, object], second: dict[str, object]) -> None:
+    """Assert two Swimmer.state() snapshots are equal bit for bit."""
+    assert first.keys() == second.keys()
+    for key in first:
+        a, b = first[key], second[key]
+        if key == "flow":
+            assert isinstance(a, FlowState)
+            assert isinstance(b, FlowState)
+            for name in FlowState.__dataclass_fields__:
+                x, y = getattr(a, name), getattr(b, name)
+                assert (x is None) == (y is None), name
+                if x is not None:
+                    np.testing.assert_array_equal(x, y, err_msg=name)
+        else:
+            assert (a is None) == (b is None), key
+            if a is not None:
+                np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=key)
 
-    swimmer = Swimmer()
-    real = swimmer._substep
-    steps: list[float] = []
 
-    def fails_at_full_size(tau: float, h: float) -> None:
-        steps.append(h)
-        if h > 0.075:
-            raise SimulationError("step 1: added-mass iteration did not converge")
-        real(tau, h)
+def _forced(steps: int) -> Swimmer:
+    swimmer = Swimmer(geometry=geometry.naca_symmetric(0.18, 60))
+    for k in range(steps):
+        swimmer.step(math.sin(0.1 * k))
+    return swimmer
 
-    monkeypatch.setattr(swimmer, "_substep", fails_at_full_size)
-    swimmer.step(1.0)
-    assert steps == [0.1, 0.05, 0.05]
-    assert swimmer.time == pytest.approx(0.1)
 
-    def always_fails(tau: float, h: float) -> None:
-        raise SimulationError("step 1: added-mass iteration did not converge")
+def test_a_failed_step_changes_nothing() -> None:
+    """A real non-convergence (an iteration limit of 1) leaves every piece of state as it was."""
+    swimmer = _forced(25)
+    before = swimmer.state()
+    swimmer.params = replace(swimmer.params, max_iterations=1)
+    with pytest.raises(SimulationError, match="did not converge in 1 iterations"):
+        swimmer._attempt(1.0, 0.1)
+    _same_state(before, swimmer.state())
 
-    monkeypatch.setattr(swimmer, "_substep", always_fails)
+
+def _iterations(swimmer: Swimmer, torque: float, sizes: tuple[float, ...]) -> list[int]:
+    """Newton iterations of each of the solver steps ``sizes`` taken on a copy."""
+    probe = copy.deepcopy(swimmer)
+    counts = []
+    for h in sizes:
+        start = probe.iterations
+        probe.solver_step(torque, h, 0)
+        counts.append(probe.iterations - start)
+    return counts
+
+
+def test_a_retried_step_equals_two_half_steps_taken_on_purpose() -> None:
+    """Find a step whose full size needs more Newton iterations than either half; limit the
+    iterations so that only the full step fails: the retried run is bit-identical to one
+    that took the two half steps on purpose."""
+    swimmer = _forced(5)
+    for k in range(5, 60):
+        torque = math.sin(0.1 * k)
+        full = _iterations(swimmer, torque, (0.1,))[0]
+        halves = _iterations(swimmer, torque, (0.05, 0.05))
+        if max(halves) < full:
+            break
+        swimmer.step(torque)
+    else:
+        pytest.fail("no step needed more iterations at full size than at half size")
+    on_purpose = copy.deepcopy(swimmer)
+    limited = replace(swimmer.params, max_iterations=full - 1)
+    swimmer.params = on_purpose.params = limited
+    swimmer.step(torque)
+    assert swimmer.retries == 1
+    for _ in range(2):
+        on_purpose.solver_step(torque, 0.05, 0)
+    _same_state(swimmer.state(), on_purpose.state())
+    assert swimmer.time == pytest.approx(0.1 * (k + 1))
+
+
+def test_a_step_that_fails_at_every_size_raises() -> None:
+    swimmer = _forced(10)
+    swimmer.params = replace(swimmer.params, max_iterations=1)
     with pytest.raises(SimulationError, match="did not converge"):
         swimmer.step(1.0)

@@ -1,0 +1,204 @@
+"""Exact potential influences of constant-strength panels, and the surface derivative.
+
+The body's perturbation potential is found from Green's third identity
+(docs/panel-method.md, "Formulation"); its kernels are the potentials of unit source and
+unit doublet panels. Symbols: a panel runs from node 1 to node 2 (length l); a point sits
+at (X1, Y) in the panel's frame seen from node 1 (X along the panel, Y to its left, i.e.
+on the side opposite to the outward normal), X2 = X1 - l, r1, r2 its distances from the
+nodes, theta_k = atan2(Y, X_k). With G = log(r) / (2 pi):
+
+    source:  S = int_panel G ds = [X1 log r1 - X2 log r2 - l + Y (theta2 - theta1)] / (2 pi)
+    doublet: D = int_panel dG/dn_Q ds = (theta2 - theta1) / (2 pi)
+    ramp:    R = int_panel (s / l) dG/dn_Q ds = [Y log(r2 / r1) + X1 (theta2 - theta1)] / (2 pi l)
+
+D jumps by -1 across the panel from its left (inner) side to its outer side and is 0 in
+the principal value on the panel itself. A semi-infinite doublet line from node 1 along
+the panel's direction has D = (sign(Y) pi - theta1) / (2 pi): it is cut along the line
+only, so it is continuous on a body that the line leaves behind.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True, fastmath=True)
+def _local(
+    px: float, py: float, x1: float, y1: float, x2: float, y2: float
+) -> tuple[float, float, float]:
+    """(X1, Y, l): the point (px, py) in the frame of the panel (x1, y1) -> (x2, y2)."""
+    dx, dy = x2 - x1, y2 - y1
+    length = math.sqrt(dx * dx + dy * dy)
+    c, s = dx / length, dy / length
+    rx, ry = px - x1, py - y1
+    return rx * c + ry * s, -rx * s + ry * c, length
+
+
+@numba.njit(cache=True)
+def potential_matrices(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Potential at each control point (panel midpoint) of unit panels of the body.
+
+    Args:
+        nodes: (N + 1, 2) float64 closed counter-clockwise contour [BL].
+
+    Returns:
+        ``(source, doublet)``: (N, N) S_ij and D_ij, the potential at control point i of a
+        unit source / unit doublet strength on panel j (D_ii = 0, the principal value).
+    """
+    n = nodes.shape[0] - 1
+    source = np.empty((n, n))
+    doublet = np.empty((n, n))
+    for i in range(n):
+        px = 0.5 * (nodes[i, 0] + nodes[i + 1, 0])
+        py = 0.5 * (nodes[i, 1] + nodes[i + 1, 1])
+        for j in range(n):
+            x1, yl, length = _local(
+                px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
+            )
+            if i == j:
+                source[i, j] = length * (math.log(0.5 * length) - 1.0) / _TWO_PI
+                doublet[i, j] = 0.0
+                continue
+            x2 = x1 - length
+            r1 = math.sqrt(x1 * x1 + yl * yl)
+            r2 = math.sqrt(x2 * x2 + yl * yl)
+            angle = math.atan2(yl, x2) - math.atan2(yl, x1)
+            source[i, j] = (x1 * math.log(r1) - x2 * math.log(r2) - length + yl * angle) / _TWO_PI
+            doublet[i, j] = angle / _TWO_PI
+    return source, doublet
+
+
+@numba.njit(cache=True)
+def ray_potentials(
+    points: np.ndarray, start: np.ndarray, direction: np.ndarray, length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Potentials at points (P, 2) of the doublet sheet on the ray start + s direction.
+
+    The sheet's strength is mu(s) = mu_0 (1 - s / l) + mu_l s / l on [0, l] and mu_l
+    beyond (the shed vortex sheet of one step followed by the cut of the older wake).
+
+    Returns:
+        ``(head, rest)``: (P,) potentials per unit mu_0 and per unit mu_l.
+    """
+    count = points.shape[0]
+    head = np.empty(count)
+    rest = np.empty(count)
+    ex, ey = start[0] + length * direction[0], start[1] + length * direction[1]
+    for k in range(count):
+        x1, yl, _ = _local(points[k, 0], points[k, 1], start[0], start[1], ex, ey)
+        x2 = x1 - length
+        r1 = math.sqrt(x1 * x1 + yl * yl)
+        r2 = math.sqrt(x2 * x2 + yl * yl)
+        theta1, theta2 = math.atan2(yl, x1), math.atan2(yl, x2)
+        segment = (theta2 - theta1) / _TWO_PI
+        ramp = (yl * math.log(r2 / r1) + x1 * (theta2 - theta1)) / (_TWO_PI * length)
+        tail = (math.copysign(math.pi, yl) - theta2) / _TWO_PI
+        head[k] = segment - ramp
+        rest[k] = ramp + tail
+    return head, rest
+
+
+def derivative_stencil(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Second-order derivative along the surface at the control points, not across the TE.
+
+    Args:
+        lengths: (N,) panel lengths [BL], in contour order (panel 0 and N - 1 meet at the
+            trailing edge, where the potential jumps).
+
+    Returns:
+        ``(columns, weights)``: (N, 3) int64 and float64; d f / ds at control point i is
+        ``sum_k weights[i, k] f[columns[i, k]]`` (three-point Lagrange differences of the
+        midpoint values, central inside, one-sided on the two trailing-edge panels).
+    """
+    n = lengths.shape[0]
+    s = np.cumsum(lengths) - 0.5 * lengths
+    columns = np.empty((n, 3), dtype=np.int64)
+    weights = np.empty((n, 3))
+    for i in range(n):
+        centre = min(max(i, 1), n - 2)
+        index = np.array([centre - 1, centre, centre + 1])
+        columns[i] = index
+        weights[i] = _lagrange_derivative(s[index], s[i])
+    return columns, weights
+
+
+def _lagrange_derivative(nodes: np.ndarray, at: float) -> np.ndarray:
+    """(3,) weights of the derivative at ``at`` of the parabola through three nodes."""
+    a, b, c = nodes
+    return np.array(
+        [
+            ((at - b) + (at - c)) / ((a - b) * (a - c)),
+            ((at - a) + (at - c)) / ((b - a) * (b - c)),
+            ((at - a) + (at - b)) / ((c - a) * (c - b)),
+        ]
+    )
+
+
+def surface_derivative(values: np.ndarray, columns: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(..., N) d values / ds at the control points, from (..., N) midpoint values."""
+    return np.asarray(np.einsum("...ik,ik->...i", values[..., columns], weights))
+
+
+#: Terms of the local (Taylor) expansion of far wake vortices about the body's centroid:
+#: with the far radius at 2.5 body radii the truncation error is below 0.4^20 ~ 1e-8.
+LOCAL_TERMS = 20
+
+
+@numba.njit(cache=True, fastmath=True)
+def wake_field(
+    positions: np.ndarray,
+    circulations: np.ndarray,
+    points: np.ndarray,
+    center: np.ndarray,
+    far_radius: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (P, 2) and potential (P,) at points (P, 2) of point vortices (M, 2), no core.
+
+    Vortex k contributes the potential Gamma_k theta_k / (2 pi): near vortices with theta_k
+    the angle of the point seen from the vortex, measured from the direction towards
+    ``center`` (the body's centroid) and cut on the far side, so continuous on a convex body
+    the vortex lies outside of; vortices farther than ``far_radius`` from ``center`` through
+    a local expansion of their complex potential about ``center`` (LOCAL_TERMS terms). Each
+    vortex's potential is so defined up to a constant, which no force depends on.
+    """
+    count = points.shape[0]
+    velocity = np.zeros((count, 2))
+    potential = np.zeros(count)
+    coefficients = np.zeros(LOCAL_TERMS, dtype=np.complex128)
+    far2 = far_radius * far_radius
+    for k in range(positions.shape[0]):
+        rx, ry = center[0] - positions[k, 0], center[1] - positions[k, 1]
+        scaled = circulations[k] / _TWO_PI
+        if rx * rx + ry * ry > far2:
+            inverse = 1.0 / complex(-rx, -ry)
+            power = inverse
+            for term in range(LOCAL_TERMS):
+                coefficients[term] += 1j * scaled * power / (term + 1)
+                power *= inverse
+            continue
+        norm = math.sqrt(rx * rx + ry * ry)
+        rx, ry = rx / norm, ry / norm
+        for i in range(count):
+            dx, dy = points[i, 0] - positions[k, 0], points[i, 1] - positions[k, 1]
+            potential[i] += scaled * math.atan2(rx * dy - ry * dx, rx * dx + ry * dy)
+            factor = scaled / (dx * dx + dy * dy)
+            velocity[i, 0] -= factor * dy
+            velocity[i, 1] += factor * dx
+    for i in range(count):
+        zeta = complex(points[i, 0] - center[0], points[i, 1] - center[1])
+        value = 0j
+        slope = 0j
+        power = 1.0 + 0j
+        for term in range(LOCAL_TERMS):
+            slope += (term + 1) * coefficients[term] * power
+            power *= zeta
+            value += coefficients[term] * power
+        potential[i] += value.real
+        velocity[i, 0] += slope.real
+        velocity[i, 1] -= slope.imag
+    return velocity, potential
