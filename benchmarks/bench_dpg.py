@@ -40,8 +40,10 @@ PAPER_SECONDS_PER_10_TRAJECTORIES = 6.1
 
 
 def _trajectories(actor: Actor, count: int, seed: int) -> list:  # type: ignore[type-arg]
-    specs = [EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
-             for i in range(count)]  # fmt: skip
+    specs = [
+        EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
+        for i in range(count)
+    ]
     return rollout(actor.numpy_state(), EnvironmentSpec("sleigh", {"params": "low-speed"}), specs)
 
 
@@ -94,9 +96,17 @@ def measure_stage(iterations: int) -> float:
     """Seconds per iteration of the real trainer at the paper's settings."""
     out = tempfile.mkdtemp(prefix="kutta-bench-")
     try:
-        config = load_config("surrogate-dpg", None, [f"iterations={iterations}",
-                             "tensorboard=false", "progress_bar=false", "evaluate_every=10",
-                             f"checkpoint_every={max(1, iterations // 2)}"])  # fmt: skip
+        config = load_config(
+            "surrogate-dpg",
+            None,
+            [
+                f"iterations={iterations}",
+                "tensorboard=false",
+                "progress_bar=false",
+                "evaluate_every=10",
+                f"checkpoint_every={max(1, iterations // 2)}",
+            ],
+        )
         started = time.perf_counter()
         train(config, out)
         return (time.perf_counter() - started) / iterations
@@ -108,8 +118,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=200, help="DPG updates to time")
     parser.add_argument("--rollouts", type=int, default=10, help="batches of 10 to time")
-    parser.add_argument("--measure-iterations", type=int, default=0,
-                        help="also time this many real trainer iterations")  # fmt: skip
+    parser.add_argument(
+        "--measure-iterations",
+        type=int,
+        default=0,
+        help="also time this many real trainer iterations",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(describe())

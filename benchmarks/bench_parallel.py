@@ -31,14 +31,16 @@ SPEED_UP_BAR = 1.7
 RAY_OVERHEAD_BAR = 0.15
 
 
-def _workload(trajectories: int, seconds: float) -> tuple[dict[str, np.ndarray], EnvironmentSpec,
-                                                          list[EpisodeSpec]]:  # fmt: skip
+def _workload(
+    trajectories: int, seconds: float
+) -> tuple[dict[str, np.ndarray], EnvironmentSpec, list[EpisodeSpec]]:
     actor = Actor()
     actor.initialise(np.random.default_rng(0))
     environment = EnvironmentSpec("swimmer", {"episode_seconds": seconds})
     noise = ExplorationSettings("gaussian", deviation=0.2)
-    episodes = [EpisodeSpec(seed=i, u_target=0.5 + 0.25 * i, exploration=noise)
-                for i in range(trajectories)]  # fmt: skip
+    episodes = [
+        EpisodeSpec(seed=i, u_target=0.5 + 0.25 * i, exploration=noise) for i in range(trajectories)
+    ]
     return actor.numpy_state(), environment, episodes
 
 
@@ -58,8 +60,10 @@ def main() -> None:
     workload = _workload(args.trajectories, args.seconds)
     warm = _workload(4 * workers, 1.0)
     print(f"machine: {describe()}")
-    print(f"{args.trajectories} swimmer trajectories of {args.seconds:g} s, 100 panels, full "
-          f"wake; median of {args.repeats} rounds, executors interleaved")  # fmt: skip
+    print(
+        f"{args.trajectories} swimmer trajectories of {args.seconds:g} s, 100 panels, full "
+        f"wake; median of {args.repeats} rounds, executors interleaved"
+    )
     executors: dict[str, Executor] = {
         "in-process (default threads)": InProcessExecutor(),
         "1 worker (pool of 1)": ProcessPoolExecutor(1, warm_up=warm_up),
@@ -82,8 +86,10 @@ def main() -> None:
         for name, executor in executors.items():
             seconds, result = _timed(executor, workload)
             times[name].append(seconds)
-            identical[name] &= all(np.array_equal(a.observations, b.observations)
-                                   for a, b in zip(reference, result, strict=True))  # fmt: skip
+            identical[name] &= all(
+                np.array_equal(a.observations, b.observations)
+                for a, b in zip(reference, result, strict=True)
+            )
     for executor in executors.values():
         executor.close()
     median = {name: statistics.median(values) for name, values in times.items()}
@@ -92,15 +98,19 @@ def main() -> None:
         print(f"  {name:34s} {value:6.2f} s  ({spread}); bit-identical: {identical[name]}")
     one, many = median["1 worker (pool of 1)"], median[f"{workers} workers (process pool)"]
     speed_up = one / many
-    print(f"  speed-up, {workers} workers over 1: {speed_up:.2f}x (bar {SPEED_UP_BAR}x: "
-          f"{'meets' if speed_up >= SPEED_UP_BAR else 'MISSES'}); over in-process "
-          f"{median['in-process (default threads)'] / many:.2f}x")  # fmt: skip
+    print(
+        f"  speed-up, {workers} workers over 1: {speed_up:.2f}x (bar {SPEED_UP_BAR}x: "
+        f"{'meets' if speed_up >= SPEED_UP_BAR else 'MISSES'}); over in-process "
+        f"{median['in-process (default threads)'] / many:.2f}x"
+    )
     ray_name = f"{workers} workers (Ray, local)"
     if ray_name in median:
         overhead = median[ray_name] / many - 1.0
-        print(f"  Ray overhead against the pool: {100 * overhead:+.1f} % (bar "
-              f"{100 * RAY_OVERHEAD_BAR:.0f} %: "
-              f"{'meets' if overhead <= RAY_OVERHEAD_BAR else 'MISSES'})")  # fmt: skip
+        print(
+            f"  Ray overhead against the pool: {100 * overhead:+.1f} % (bar "
+            f"{100 * RAY_OVERHEAD_BAR:.0f} %: "
+            f"{'meets' if overhead <= RAY_OVERHEAD_BAR else 'MISSES'})"
+        )
 
 
 if __name__ == "__main__":

@@ -60,8 +60,10 @@ def main() -> None:
     print(f"machine: {describe()}")
     print(f"{TRAJECTORIES} sleigh trajectories x 1000 steps, policy 5x40 in the loop, batched")
     print(f"  median of {REPEATS}: {median:.3f} s (min {min(times):.3f}, max {max(times):.3f})")
-    print(f"  paper: {PAPER_SECONDS} s; bar: {BAR_SECONDS} s; "
-          f"{'meets' if median <= BAR_SECONDS else 'MISSES'} the bar")  # fmt: skip
+    print(
+        f"  paper: {PAPER_SECONDS} s; bar: {BAR_SECONDS} s; "
+        f"{'meets' if median <= BAR_SECONDS else 'MISSES'} the bar"
+    )
     print(f"  per batched step: {1e6 * median / 1000:.1f} us")
 
 

@@ -19,8 +19,21 @@ runner = CliRunner()
 
 def test_sleigh_writes_trajectory_figure_and_summary(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    result = runner.invoke(app, ["sleigh", "--preset", "high-speed", "--amplitude", "1.2",
-                                 "--duration", "100", "--out", str(out), "--json"])  # fmt: skip
+    result = runner.invoke(
+        app,
+        [
+            "sleigh",
+            "--preset",
+            "high-speed",
+            "--amplitude",
+            "1.2",
+            "--duration",
+            "100",
+            "--out",
+            str(out),
+            "--json",
+        ],
+    )
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
     for key in ("mean_u", "u_amplitude", "omega_amplitude", "period"):
@@ -28,8 +41,12 @@ def test_sleigh_writes_trajectory_figure_and_summary(tmp_path: Path) -> None:
     assert summary["period"] == pytest.approx(2 * np.pi, rel=1e-2)
     assert 1.7 < summary["mean_u"] < 2.0
     assert sorted(p.name for p in out.iterdir()) == [
-        "config.toml", "fig2a.png", "summary.json", "trajectory.csv", "trajectory.npz",
-    ]  # fmt: skip
+        "config.toml",
+        "fig2a.png",
+        "summary.json",
+        "trajectory.csv",
+        "trajectory.npz",
+    ]
     data = load_npz(out / "trajectory.npz")
     assert data["states"].shape == (1001, 5)
     csv = (out / "trajectory.csv").read_text().splitlines()
@@ -44,8 +61,19 @@ def test_sleigh_writes_trajectory_figure_and_summary(tmp_path: Path) -> None:
 def test_params_file_overrides_preset(tmp_path: Path) -> None:
     params = tmp_path / "p.toml"
     params.write_text("[sleigh]\nm = 1.0\nI = 1.0\nb = 0.1\nc_u = 0.05\nc_w = 0.01\n")
-    result = runner.invoke(app, ["sleigh", "--params", str(params), "--duration", "5",
-                                 "--out", str(tmp_path / "o"), "--json"])  # fmt: skip
+    result = runner.invoke(
+        app,
+        [
+            "sleigh",
+            "--params",
+            str(params),
+            "--duration",
+            "5",
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["params"]["mass"] == 1.0
 

@@ -14,9 +14,17 @@ from kutta.experiments.budgets import Budget, budget
 from kutta.experiments.reproduce import STAGES, reproduce
 
 #: The smallest budget that exercises every stage (seconds of work, not a result).
-TINY = Budget(name="tiny", seeds=1, surrogate_iterations=3, curriculum_starts=(0, 1, 2, 3, 4),
-              evaluate_every=1, swimmer_trajectories=2, swimmer_updates=2,
-              tracking_seconds=10.0, evaluation_seconds=10.0)  # fmt: skip
+TINY = Budget(
+    name="tiny",
+    seeds=1,
+    surrogate_iterations=3,
+    curriculum_starts=(0, 1, 2, 3, 4),
+    evaluate_every=1,
+    swimmer_trajectories=2,
+    swimmer_updates=2,
+    tracking_seconds=10.0,
+    evaluation_seconds=10.0,
+)
 
 
 def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Path) -> None:
@@ -29,8 +37,14 @@ def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Pat
     text = report.read_text()
     assert "not run yet" not in text
     assert "| swimmer u0, A = 1.0 [BL/s] | 0.606 |" in text
-    for figure in ("fig2/fig2a.png", "fig2/fig2b.png", "fig3/fig3a.png", "fig5/fig5ab-u0.8.png",
-                   "fig678/fig6a.png", "fig678/fig8a.png"):  # fmt: skip
+    for figure in (
+        "fig2/fig2a.png",
+        "fig2/fig2b.png",
+        "fig3/fig3a.png",
+        "fig5/fig5ab-u0.8.png",
+        "fig678/fig6a.png",
+        "fig678/fig8a.png",
+    ):
         assert (out / figure).read_bytes()[:4] == b"\x89PNG", figure
     assert (out / "fig3" / "low-speed.toml").is_file()
     assert (out / "surrogate" / "low-pretrain-s0" / "config.toml").is_file()

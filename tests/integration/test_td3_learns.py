@@ -35,8 +35,14 @@ def test_td3_improves_the_return() -> None:
     torch.set_num_threads(1)  # tiny networks: threads only add overhead
     torch.manual_seed(0)
     env = SleighEnv(params="high-speed", episode_seconds=EPISODE_SECONDS)
-    model = TD3("MlpPolicy", env, seed=0, learning_starts=1000, verbose=0,
-                policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
+    model = TD3(
+        "MlpPolicy",
+        env,
+        seed=0,
+        learning_starts=1000,
+        verbose=0,
+        policy_kwargs={"net_arch": [64, 64]},
+    )
     before = _mean_return(model, [100, 101])
     model.learn(total_timesteps=TRAINING_STEPS)
     after = _mean_return(model, [100, 101])

@@ -43,8 +43,9 @@ def test_track_writes_trajectory_figure_and_metrics(
 ) -> None:
     path = str(_csv_path(tmp_path)) if name == "csv" else name
     out = tmp_path / "out"
-    result = runner.invoke(app, ["track", str(checkpoint), "--path", path, "--out", str(out),
-                                 *SHORT, "--json"])  # fmt: skip
+    result = runner.invoke(
+        app, ["track", str(checkpoint), "--path", path, "--out", str(out), *SHORT, "--json"]
+    )
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["path"] == ("zigzag" if name == "csv" else name)
@@ -71,8 +72,9 @@ def test_track_writes_trajectory_figure_and_metrics(
 
 
 def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
-    result = runner.invoke(app, ["track", str(checkpoint), "--out", str(tmp_path / "o"), *SHORT,
-                                 "--max-seconds", "2"])  # fmt: skip
+    result = runner.invoke(
+        app, ["track", str(checkpoint), "--out", str(tmp_path / "o"), *SHORT, "--max-seconds", "2"]
+    )
     assert result.exit_code == 0, result.output
     assert result.stdout.startswith("line on sleigh: mean cross-track")
 
@@ -96,11 +98,24 @@ def test_bad_input_is_refused_and_nothing_is_written(
     bad_csv = tmp_path / "bad.csv"
     bad_csv.write_text("x,y\n0,0\n1,abc\n")
     source = str(tmp_path / "missing") if arguments == ["--checkpoint-missing"] else str(checkpoint)
-    arguments = [str(bad_csv) if a == "BAD_CSV" else a for a in arguments
-                 if a != "--checkpoint-missing"]  # fmt: skip
+    arguments = [
+        str(bad_csv) if a == "BAD_CSV" else a for a in arguments if a != "--checkpoint-missing"
+    ]
     out = tmp_path / "out"
-    result = runner.invoke(app, ["track", source, "--out", str(out), "--backend", "sleigh",
-                                 "--max-seconds", "5", *arguments])  # fmt: skip
+    result = runner.invoke(
+        app,
+        [
+            "track",
+            source,
+            "--out",
+            str(out),
+            "--backend",
+            "sleigh",
+            "--max-seconds",
+            "5",
+            *arguments,
+        ],
+    )
     assert result.exit_code == 2, result.output
     assert "kutta: error:" in result.stderr
     assert re.search(message, result.stderr), result.stderr

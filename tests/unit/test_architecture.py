@@ -11,17 +11,31 @@ SOURCE = Path(__file__).resolve().parents[2] / "src" / "kutta"
 
 #: Packages each layer must not import at module level.
 FORBIDDEN = {
-    "sleigh": ("gymnasium", "torch", "matplotlib", "kutta.envs", "kutta.agents", "kutta.cli",
-               "kutta.plotting"),
-    "panel": ("gymnasium", "torch", "matplotlib", "kutta.envs", "kutta.agents", "kutta.cli",
-              "kutta.plotting"),
+    "sleigh": (
+        "gymnasium",
+        "torch",
+        "matplotlib",
+        "kutta.envs",
+        "kutta.agents",
+        "kutta.cli",
+        "kutta.plotting",
+    ),
+    "panel": (
+        "gymnasium",
+        "torch",
+        "matplotlib",
+        "kutta.envs",
+        "kutta.agents",
+        "kutta.cli",
+        "kutta.plotting",
+    ),
     "tracking": ("gymnasium", "torch", "matplotlib", "kutta.envs", "kutta.agents", "kutta.cli"),
     "identify": ("gymnasium", "torch", "kutta.agents", "kutta.cli", "kutta.envs"),
     "envs": ("torch", "kutta.agents", "kutta.cli"),
     "plotting": ("torch", "gymnasium", "kutta.cli", "kutta.agents"),
     "agents": ("kutta.cli",),
     "experiments": ("kutta.cli",),
-}  # fmt: skip
+}
 
 
 def _imports(path: Path) -> set[str]:

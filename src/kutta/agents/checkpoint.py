@@ -65,8 +65,11 @@ def save_checkpoint(directory: str | os.PathLike[str], checkpoint: Checkpoint) -
     staging = target.with_name(f".{target.name}.staging")
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
-    weights = {f"{role}.{key}": value for role, net in checkpoint.networks.items()
-               for key, value in net.items()}  # fmt: skip
+    weights = {
+        f"{role}.{key}": value
+        for role, net in checkpoint.networks.items()
+        for key, value in net.items()
+    }
     save_npz(staging / "weights.npz", **weights)
     state = dict(checkpoint.state)
     if checkpoint.optimizers:
@@ -108,8 +111,9 @@ def load_checkpoint(directory: str | os.PathLike[str]) -> Checkpoint:
     if (source / "optimizer.npz").is_file():
         moments = load_npz(source / "optimizer.npz")
         for role, step in state.get("adam_steps", {}).items():
-            optimizers[role] = AdamState(moments[f"{role}.first_moment"],
-                                         moments[f"{role}.second_moment"], int(step))  # fmt: skip
+            optimizers[role] = AdamState(
+                moments[f"{role}.first_moment"], moments[f"{role}.second_moment"], int(step)
+            )
     buffer = None
     if (source / "buffer.npz").is_file():
         buffer = ReplayBuffer.from_state_arrays(load_npz(source / "buffer.npz"))

@@ -72,8 +72,11 @@ class EnvironmentConfig:
 
     def spec(self, batched: bool = True) -> EnvironmentSpec:
         """The :class:`~kutta.agents.rollout.EnvironmentSpec` of this environment."""
-        kwargs: dict[str, Any] = {"dt": self.dt, "episode_seconds": self.episode_seconds,
-                                  "torque_limit": self.torque_limit}  # fmt: skip
+        kwargs: dict[str, Any] = {
+            "dt": self.dt,
+            "episode_seconds": self.episode_seconds,
+            "torque_limit": self.torque_limit,
+        }
         if self.backend == "sleigh":
             kwargs.update(params=self.sleigh_params, substeps=self.substeps)
         else:
@@ -154,8 +157,14 @@ class TrainConfig:
             raise ParameterError(f"stage must be one of {', '.join(STAGES)}, got {self.stage!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"seed must be a whole number >= 0, got {self.seed!r}")
-        for name in ("iterations", "trajectories_per_iteration", "updates_per_iteration",
-                     "buffer_capacity", "checkpoint_every", "keep_checkpoints"):  # fmt: skip
+        for name in (
+            "iterations",
+            "trajectories_per_iteration",
+            "updates_per_iteration",
+            "buffer_capacity",
+            "checkpoint_every",
+            "keep_checkpoints",
+        ):
             checks.positive_int(name, getattr(self, name))
         if isinstance(self.evaluate_every, bool) or self.evaluate_every < 0:
             raise ParameterError(
@@ -173,23 +182,40 @@ STAGE_DEFAULTS: dict[str, dict[str, Any]] = {
     "surrogate-dpg": {"stage": "surrogate-dpg"},
     "surrogate-dpg-random-init": {"stage": "surrogate-dpg-random-init", "init.actor": "random"},
     "transfer": {
-        "stage": "transfer", "environment.backend": "swimmer", "iterations": 150,
-        "trajectories_per_iteration": 1, "updates_per_iteration": 50,
-        "exploration.kind": "gaussian", "exploration.deviation": 0.2,
-        "curriculum.starts": [0], "curriculum.lows": [0.2], "curriculum.highs": [3.0],
-        "curriculum.actor_freeze_iterations": 0, "evaluate_every": 0,
-        "checkpoint_every": 10, "init.actor": "checkpoint",
-        "init.checkpoint": "runs/surrogate-dpg/checkpoints/best", "init.load_critic": True,
+        "stage": "transfer",
+        "environment.backend": "swimmer",
+        "iterations": 150,
+        "trajectories_per_iteration": 1,
+        "updates_per_iteration": 50,
+        "exploration.kind": "gaussian",
+        "exploration.deviation": 0.2,
+        "curriculum.starts": [0],
+        "curriculum.lows": [0.2],
+        "curriculum.highs": [3.0],
+        "curriculum.actor_freeze_iterations": 0,
+        "evaluate_every": 0,
+        "checkpoint_every": 10,
+        "init.actor": "checkpoint",
+        "init.checkpoint": "runs/surrogate-dpg/checkpoints/best",
+        "init.load_critic": True,
     },
     "direct-swimmer": {
-        "stage": "direct-swimmer", "environment.backend": "swimmer", "iterations": 150,
-        "trajectories_per_iteration": 1, "updates_per_iteration": 50,
-        "exploration.kind": "gaussian", "exploration.deviation": 0.2,
-        "curriculum.starts": [0], "curriculum.lows": [0.2], "curriculum.highs": [3.0],
-        "curriculum.actor_freeze_iterations": 0, "evaluate_every": 0,
-        "checkpoint_every": 10, "init.actor": "random",
+        "stage": "direct-swimmer",
+        "environment.backend": "swimmer",
+        "iterations": 150,
+        "trajectories_per_iteration": 1,
+        "updates_per_iteration": 50,
+        "exploration.kind": "gaussian",
+        "exploration.deviation": 0.2,
+        "curriculum.starts": [0],
+        "curriculum.lows": [0.2],
+        "curriculum.highs": [3.0],
+        "curriculum.actor_freeze_iterations": 0,
+        "evaluate_every": 0,
+        "checkpoint_every": 10,
+        "init.actor": "random",
     },
-}  # fmt: skip
+}
 
 
 def parse_override(text: str) -> tuple[str, Any]:

@@ -23,8 +23,13 @@ from kutta.envs.task import validate_target_range
 from kutta.errors import ParameterError
 
 #: The paper's schedule: (first iteration, low u_t, high u_t).
-PAPER_SCHEDULE = ((0, 1.0, 1.0), (500, 0.8, 1.2), (1000, 0.6, 1.6), (1500, 0.4, 2.0),
-                  (2500, 0.2, 3.0))  # fmt: skip
+PAPER_SCHEDULE = (
+    (0, 1.0, 1.0),
+    (500, 0.8, 1.2),
+    (1000, 0.6, 1.6),
+    (1500, 0.4, 2.0),
+    (2500, 0.2, 3.0),
+)
 
 
 @dataclass(frozen=True)
@@ -138,14 +143,21 @@ class HeadingCurriculum:
                 )
         object.__setattr__(self, "starts", tuple(int(s) for s in starts))
         object.__setattr__(self, "max_steps", tuple(float(v) for v in steps))
-        object.__setattr__(self, "max_rates", tuple(
-            checks.non_negative("heading_curriculum.max_rates", v) for v in rates))  # fmt: skip
-        object.__setattr__(self, "segment_seconds",
-                           checks.positive("heading_curriculum.segment_seconds",
-                                           self.segment_seconds))  # fmt: skip
-        object.__setattr__(self, "hold_seconds",
-                           checks.non_negative("heading_curriculum.hold_seconds",
-                                               self.hold_seconds))  # fmt: skip
+        object.__setattr__(
+            self,
+            "max_rates",
+            tuple(checks.non_negative("heading_curriculum.max_rates", v) for v in rates),
+        )
+        object.__setattr__(
+            self,
+            "segment_seconds",
+            checks.positive("heading_curriculum.segment_seconds", self.segment_seconds),
+        )
+        object.__setattr__(
+            self,
+            "hold_seconds",
+            checks.non_negative("heading_curriculum.hold_seconds", self.hold_seconds),
+        )
         fraction = checks.non_negative("heading_curriculum.fraction", self.fraction)
         if fraction > 1.0:
             raise ParameterError(f"heading_curriculum.fraction must lie in [0, 1], got {fraction}")

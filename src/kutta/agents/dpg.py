@@ -162,8 +162,9 @@ def update(
     critic_order = epoch_orders(rng, count, settings.epochs)
     actor_order = epoch_orders(rng, count, settings.epochs)
     q_target = critic_targets(actor, critic, batch, settings.gamma)
-    mu_target = actor_targets(actor, critic, batch["states"], alpha, settings.gradient,
-                              settings.finite_difference_step)  # fmt: skip
+    mu_target = actor_targets(
+        actor, critic, batch["states"], alpha, settings.gradient, settings.finite_difference_step
+    )
     critic_inputs = np.concatenate([batch["states"], batch["actions"]], axis=1)
     critic_loss = fit(learner.critic, critic_inputs, q_target, critic_order, settings.batch_size)
     actor_loss = 0.0

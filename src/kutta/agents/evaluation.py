@@ -44,8 +44,16 @@ class EvaluationReport:
 def trace_of(trajectory: Trajectory, u_target: float, theta_target: float) -> EvaluationTrace:
     """The :class:`EvaluationTrace` of a rollout trajectory."""
     infos = trajectory.infos
-    return EvaluationTrace(u_target, infos["time"], infos["u"], infos["omega"], infos["theta"],
-                           theta_target, trajectory.rewards, infos["torque"])  # fmt: skip
+    return EvaluationTrace(
+        u_target,
+        infos["time"],
+        infos["u"],
+        infos["omega"],
+        infos["theta"],
+        theta_target,
+        trajectory.rewards,
+        infos["torque"],
+    )
 
 
 def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float | None]:
@@ -58,7 +66,8 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
         "u_target": trace.u_target,
         "mean_u": cycle.mean_u,
         "relative_speed_error": (cycle.mean_u - trace.u_target) / trace.u_target
-        if trace.u_target > 0 else None,
+        if trace.u_target > 0
+        else None,
         "mean_abs_heading_error": float(np.mean(heading)),
         "reward_per_step": float(np.mean(trace.rewards)),
         "reward_per_step_after_transient": float(np.mean(trace.rewards[keep[1:]])),
@@ -67,7 +76,7 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
         "omega_amplitude": cycle.omega_amplitude,
         "u_amplitude": cycle.u_amplitude,
         "mean_abs_torque": float(np.mean(np.abs(trace.torque))),
-    }  # fmt: skip
+    }
 
 
 def evaluate_policy(

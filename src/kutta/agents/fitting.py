@@ -118,10 +118,20 @@ def fit(
     settings, adam = model.settings, model.adam
     parameters = model.network.flat_parameters()
     adam.step, loss = _fit_kernel(
-        parameters, adam.first_moment, adam.second_moment, adam.step, sizes, inputs, targets,
-        order, checks.positive_int("batch_size", batch_size), settings.learning_rate,
-        settings.beta1, settings.beta2, settings.epsilon,
-    )  # fmt: skip
+        parameters,
+        adam.first_moment,
+        adam.second_moment,
+        adam.step,
+        sizes,
+        inputs,
+        targets,
+        order,
+        checks.positive_int("batch_size", batch_size),
+        settings.learning_rate,
+        settings.beta1,
+        settings.beta2,
+        settings.epsilon,
+    )
     if not (math.isfinite(loss) and np.all(np.isfinite(parameters))):
         raise SimulationError(f"the supervised fit diverged (loss {loss!r}, non-finite weights)")
     model.network.set_flat_parameters(parameters)
@@ -130,10 +140,20 @@ def fit(
 
 @numba.njit(cache=True, fastmath=True)
 def _fit_kernel(
-    params: np.ndarray, first: np.ndarray, second: np.ndarray, step: int, sizes: np.ndarray,
-    inputs: np.ndarray, targets: np.ndarray, order: np.ndarray, batch_size: int,
-    lr: float, beta1: float, beta2: float, eps: float,
-) -> tuple[int, float]:  # fmt: skip
+    params: np.ndarray,
+    first: np.ndarray,
+    second: np.ndarray,
+    step: int,
+    sizes: np.ndarray,
+    inputs: np.ndarray,
+    targets: np.ndarray,
+    order: np.ndarray,
+    batch_size: int,
+    lr: float,
+    beta1: float,
+    beta2: float,
+    eps: float,
+) -> tuple[int, float]:
     """All epochs of mini-batch Adam on a ReLU MLP; updates params/first/second in place.
 
     Layer l has weight W_l (sizes[l+1], sizes[l]) then bias b_l (sizes[l+1],) in

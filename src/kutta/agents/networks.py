@@ -163,8 +163,11 @@ def flatten(state: StateDict) -> FlatNetwork:
     """The :class:`FlatNetwork` of a numpy state dict (``layers.<i>.weight`` / ``.bias``)."""
     indices = sorted(int(key.split(".")[1]) for key in state if key.endswith(".weight"))
     weights = [np.asarray(state[f"layers.{i}.weight"], dtype=np.float64) for i in indices]
-    pieces = [p for i, w in zip(indices, weights, strict=True)
-              for p in (w.ravel(), np.asarray(state[f"layers.{i}.bias"], np.float64))]  # fmt: skip
+    pieces = [
+        p
+        for i, w in zip(indices, weights, strict=True)
+        for p in (w.ravel(), np.asarray(state[f"layers.{i}.bias"], np.float64))
+    ]
     sizes = np.array([weights[0].shape[1], *(w.shape[0] for w in weights)], dtype=np.int64)
     return FlatNetwork(np.ascontiguousarray(np.concatenate(pieces)), sizes)
 

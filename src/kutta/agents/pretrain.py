@@ -93,8 +93,11 @@ class PretrainResult:
 
     def as_dict(self) -> dict[str, object]:
         """A JSON-ready report."""
-        return {"fit_loss": self.loss, "law_limit_cycle": self.law_cycle.as_dict(),
-                "actor_limit_cycle": self.actor_cycle.as_dict()}  # fmt: skip
+        return {
+            "fit_loss": self.loss,
+            "law_limit_cycle": self.law_cycle.as_dict(),
+            "actor_limit_cycle": self.actor_cycle.as_dict(),
+        }
 
 
 def law_torque(time: float, theta_error: float, settings: PretrainSettings) -> float:
@@ -125,8 +128,9 @@ def run_law(
 def limit_cycle_of(observations: np.ndarray, dt: float, window: float) -> LimitCycle:
     """:func:`kutta.sleigh.analyse` of the last ``window`` seconds of (T + 1, 4) observations."""
     times = np.arange(len(observations)) * dt
-    return analyse(times, observations[:, 0].astype(np.float64),
-                   observations[:, 1].astype(np.float64), window)  # fmt: skip
+    return analyse(
+        times, observations[:, 0].astype(np.float64), observations[:, 1].astype(np.float64), window
+    )
 
 
 def pretrain(

@@ -310,8 +310,12 @@ def _rollout_single(
     recorder = _Recorder(1, steps, observation[None], info)
     for t in range(steps):
         greedy = numpy_forward(layers, observation[None].astype(np.float64))[:, 0]
-        raw = explore(greedy, noise.replace[t : t + 1], noise.replacement[t : t + 1],
-                      noise.additive[t : t + 1])  # fmt: skip
+        raw = explore(
+            greedy,
+            noise.replace[t : t + 1],
+            noise.replacement[t : t + 1],
+            noise.additive[t : t + 1],
+        )
         observation, reward, terminated, truncated, info = env.step(raw_to_env_action(raw, limit))
         if targets is not None:
             task = cast(SwimmingEnv, env.unwrapped)
@@ -382,5 +386,8 @@ def warm_up() -> None:
 
     actor = Actor().numpy_state()
     for backend in BACKEND_IDS:
-        rollout(actor, EnvironmentSpec(backend, {"episode_seconds": 0.2}),
-                [EpisodeSpec(seed=0, u_target=1.0)])  # fmt: skip
+        rollout(
+            actor,
+            EnvironmentSpec(backend, {"episode_seconds": 0.2}),
+            [EpisodeSpec(seed=0, u_target=1.0)],
+        )

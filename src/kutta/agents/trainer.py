@@ -41,7 +41,7 @@ from kutta.agents.checkpoint import (
     restore_torch_rng,
     save_checkpoint,
     torch_rng_state,
-)  # fmt: skip
+)
 from kutta.agents.config import TrainConfig, config_to_toml, load_config
 from kutta.agents.dpg import Learner, update
 from kutta.agents.evaluation import EVALUATION_SEED
@@ -53,9 +53,18 @@ from kutta.fileio import write_json, write_text
 from kutta.parallel.executors import Executor
 
 #: Columns of ``metrics.csv`` before the evaluation columns; the last two are wall times.
-METRIC_COLUMNS = ("iteration", "u_target_low", "u_target_high", "alpha", "episode_reward",
-                  "critic_loss", "actor_loss", "mean_speed_error", "mean_heading_error",
-                  "buffer_size")  # fmt: skip
+METRIC_COLUMNS = (
+    "iteration",
+    "u_target_low",
+    "u_target_high",
+    "alpha",
+    "episode_reward",
+    "critic_loss",
+    "actor_loss",
+    "mean_speed_error",
+    "mean_heading_error",
+    "buffer_size",
+)
 TIME_COLUMNS = ("iteration_seconds", "elapsed_seconds")
 #: Columns of the heading curriculum's limits (only when it is on): [rad] and [rad/s].
 HEADING_COLUMNS = ("heading_step_max", "heading_rate_max")
@@ -165,12 +174,19 @@ class _Run:
         return self.run_dir / "checkpoints"
 
     def to_checkpoint(self, full: bool = True) -> Checkpoint:
-        networks = {"actor": self.learner.actor.network.numpy_state(),
-                    "critic": self.learner.critic.network.numpy_state()}  # fmt: skip
+        networks = {
+            "actor": self.learner.actor.network.numpy_state(),
+            "critic": self.learner.critic.network.numpy_state(),
+        }
         networks.update({f"best_{role}": net for role, net in self.best.items()} if full else {})
-        state = {"stage": self.config.stage, "iteration": self.iteration,
-                 "best_reward": self.best_reward, "best_iteration": self.best_iteration,
-                 "elapsed_seconds": self.elapsed, "pretrain": self.pretrain_report}  # fmt: skip
+        state = {
+            "stage": self.config.stage,
+            "iteration": self.iteration,
+            "best_reward": self.best_reward,
+            "best_iteration": self.best_iteration,
+            "elapsed_seconds": self.elapsed,
+            "pretrain": self.pretrain_report,
+        }
         if not full:
             return Checkpoint(networks, state)
         state.update(rng=self.rng.bit_generator.state, metrics=self.rows)
@@ -186,8 +202,9 @@ class _Run:
         if checkpoint.buffer is None:
             raise ParameterError("the checkpoint to resume from has no replay buffer")
         self.buffer = checkpoint.buffer
-        self.best = {role[5:]: net for role, net in checkpoint.networks.items()
-                     if role.startswith("best_")}  # fmt: skip
+        self.best = {
+            role[5:]: net for role, net in checkpoint.networks.items() if role.startswith("best_")
+        }
         self.rng.bit_generator.state = state["rng"]
         if checkpoint.torch_rng is not None:
             restore_torch_rng(checkpoint.torch_rng)
@@ -208,9 +225,14 @@ class _Run:
         for old in kept[: -self.config.keep_checkpoints]:
             remove_checkpoint(old)
         if self.best:
-            best = Checkpoint({role: net for role, net in self.best.items()},
-                              {"iteration": self.best_iteration, "best_reward": self.best_reward,
-                               "stage": self.config.stage})  # fmt: skip
+            best = Checkpoint(
+                {role: net for role, net in self.best.items()},
+                {
+                    "iteration": self.best_iteration,
+                    "best_reward": self.best_reward,
+                    "stage": self.config.stage,
+                },
+            )
             save_checkpoint(self.checkpoint_dir / "best", best)
 
     def columns(self) -> list[str]:
@@ -233,31 +255,47 @@ def _iteration(run: _Run) -> dict[str, Any]:
     seeds = run.rng.integers(0, 2**63 - 1, size=m)
     headings = config.heading_curriculum  # draws from each episode's seed, not from run.rng
     seconds = config.environment.episode_seconds
-    specs = [EpisodeSpec(seed=int(s), u_target=float(u), exploration=config.exploration,
-                         heading=headings.draw(it, int(s), seconds))
-             for s, u in zip(seeds, u_targets, strict=True)]  # fmt: skip
+    specs = [
+        EpisodeSpec(
+            seed=int(s),
+            u_target=float(u),
+            exploration=config.exploration,
+            heading=headings.draw(it, int(s), seconds),
+        )
+        for s, u in zip(seeds, u_targets, strict=True)
+    ]
     acting = {
         "actor": run.learner.actor.network.numpy_state(),
         "critic": run.learner.critic.network.numpy_state(),
     }  # the policy of this epoch
-    trajectories = rollout_episodes(acting["actor"], config.environment.spec(), specs,
-                                    run.executor)  # fmt: skip
+    trajectories = rollout_episodes(acting["actor"], config.environment.spec(), specs, run.executor)
     add_to_buffer(run.buffer, trajectories)
-    results = [update(run.learner, run.buffer, run.rng, config.dpg, alpha)
-               for _ in range(config.updates_per_iteration)]  # fmt: skip
-    row: dict[str, Any] = {"iteration": it, "u_target_low": low, "u_target_high": high,
-                           "alpha": alpha, **episode_metrics(trajectories),
-                           "critic_loss": float(np.mean([r.critic_loss for r in results])),
-                           "actor_loss": float(np.mean([r.actor_loss for r in results])),
-                           "buffer_size": len(run.buffer)}  # fmt: skip
+    results = [
+        update(run.learner, run.buffer, run.rng, config.dpg, alpha)
+        for _ in range(config.updates_per_iteration)
+    ]
+    row: dict[str, Any] = {
+        "iteration": it,
+        "u_target_low": low,
+        "u_target_high": high,
+        "alpha": alpha,
+        **episode_metrics(trajectories),
+        "critic_loss": float(np.mean([r.critic_loss for r in results])),
+        "actor_loss": float(np.mean([r.actor_loss for r in results])),
+        "buffer_size": len(run.buffer),
+    }
     if headings.enabled:
         row["heading_step_max"], row["heading_rate_max"] = headings.limits(it)
     if config.evaluate_every and (it % config.evaluate_every == 0 or it == config.iterations - 1):
         evaluation = [
             EpisodeSpec(seed=EVALUATION_SEED, u_target=u) for u in config.evaluation_targets
         ]
-        done = rollout_episodes(run.learner.actor.network.numpy_state(),
-                                config.environment.spec(), evaluation, run.executor)  # fmt: skip
+        done = rollout_episodes(
+            run.learner.actor.network.numpy_state(),
+            config.environment.spec(),
+            evaluation,
+            run.executor,
+        )
         for u, trajectory in zip(config.evaluation_targets, done, strict=True):
             row[evaluation_column(u)] = trajectory.total_reward
     if row["episode_reward"] > run.best_reward:
@@ -350,10 +388,17 @@ def _loop(run: _Run, resume: bool) -> None:
     if config.tensorboard:
         from torch.utils.tensorboard import SummaryWriter  # slow import: only when used
 
-        writer = SummaryWriter(str(run.run_dir / "tensorboard"),
-                               purge_step=run.iteration if resume else None)  # fmt: skip
-    bar = tqdm(total=config.iterations, initial=run.iteration, desc=config.stage,
-               disable=not config.progress_bar, unit="it", dynamic_ncols=True)  # fmt: skip
+        writer = SummaryWriter(
+            str(run.run_dir / "tensorboard"), purge_step=run.iteration if resume else None
+        )
+    bar = tqdm(
+        total=config.iterations,
+        initial=run.iteration,
+        desc=config.stage,
+        disable=not config.progress_bar,
+        unit="it",
+        dynamic_ncols=True,
+    )
     try:
         while run.iteration < config.iterations:
             started = time.perf_counter()

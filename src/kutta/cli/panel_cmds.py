@@ -41,11 +41,14 @@ def validate(
     if json:
         print_json([{**r.row(), "seconds": s} for r, s in results])
     else:
-        typer.echo(f"{'case':<22} {'kutta':>12} {'reference':>12} {'error':>11} "
-                   f"{'tolerance':>10}  ok")  # fmt: skip
+        typer.echo(
+            f"{'case':<22} {'kutta':>12} {'reference':>12} {'error':>11} {'tolerance':>10}  ok"
+        )
         for r, _ in results:
-            typer.echo(f"{r.name:<22} {r.value:>12.6g} {r.reference:>12.6g} {r.error:>11.3e} "
-                       f"{r.tolerance:>10.1e}  {'yes' if r.passed else 'NO'}")  # fmt: skip
+            typer.echo(
+                f"{r.name:<22} {r.value:>12.6g} {r.reference:>12.6g} {r.error:>11.3e} "
+                f"{r.tolerance:>10.1e}  {'yes' if r.passed else 'NO'}"
+            )
     failed = [r.name for r, _ in results if not r.passed]
     if failed:
         raise SimulationError(f"validation failed: {', '.join(failed)}")
@@ -80,40 +83,88 @@ def swim(
     params = SwimmerParams()
     steps = round(duration / dt)
     started = time.perf_counter()
-    run = simulate_forced(params, amplitude, duration, dt, substeps, geometry,
-                          snapshot_every=max(1, steps // snapshots), progress=not json)  # fmt: skip
+    run = simulate_forced(
+        params,
+        amplitude,
+        duration,
+        dt,
+        substeps,
+        geometry,
+        snapshot_every=max(1, steps // snapshots),
+        progress=not json,
+    )
     wall = time.perf_counter() - started
     cycle = analyse(run.t, run.u, run.omega, window)
-    save_npz(out / "trajectory.npz", t=run.t, x=run.x, y=run.y, theta=run.theta, u=run.u,
-             v=run.v, omega=run.omega, tau=run.tau, forces=run.force, moment=run.moment,
-             bound_circulation=run.bound_circulation)  # fmt: skip
-    save_npz(out / "wake.npz", times=run.snapshot_times, sizes=run.snapshot_sizes,
-             positions=run.snapshot_positions, circulations=run.snapshot_circulations,
-             final_positions=run.wake_positions,
-             final_circulations=run.wake_circulations)  # fmt: skip
+    save_npz(
+        out / "trajectory.npz",
+        t=run.t,
+        x=run.x,
+        y=run.y,
+        theta=run.theta,
+        u=run.u,
+        v=run.v,
+        omega=run.omega,
+        tau=run.tau,
+        forces=run.force,
+        moment=run.moment,
+        bound_circulation=run.bound_circulation,
+    )
+    save_npz(
+        out / "wake.npz",
+        times=run.snapshot_times,
+        sizes=run.snapshot_sizes,
+        positions=run.snapshot_positions,
+        circulations=run.snapshot_circulations,
+        final_positions=run.wake_positions,
+        final_circulations=run.wake_circulations,
+    )
     from kutta.plotting.common import save_png
     from kutta.plotting.swimmer import swimmer_figure
 
     start = int(np.searchsorted(run.t, run.t[-1] - window))
-    figure = swimmer_figure(run.x, run.y, run.u, run.omega, run.wake_positions,
-                            run.wake_circulations, window_start=start)  # fmt: skip
+    figure = swimmer_figure(
+        run.x,
+        run.y,
+        run.u,
+        run.omega,
+        run.wake_positions,
+        run.wake_circulations,
+        window_start=start,
+    )
     figure.suptitle(f"Free swimmer ({foil}, {panels} panels), tau = {amplitude:g} sin t")
     save_png(figure, out / "swimmer.png")
     summary = {
-        **cycle.as_dict(), "amplitude": amplitude, "steps": run.steps, "dt": dt,
-        "substeps": substeps, "panels": panels, "foil": foil, "wall_seconds": wall,
+        **cycle.as_dict(),
+        "amplitude": amplitude,
+        "steps": run.steps,
+        "dt": dt,
+        "substeps": substeps,
+        "panels": panels,
+        "foil": foil,
+        "wall_seconds": wall,
         "newton_iterations_per_step": run.iterations / max(run.steps * substeps, 1),
         "wake_vortices": int(run.wake_circulations.size),
-        "params": {k: getattr(params, k) for k in ("mass", "inertia", "damping_u",
-                                                     "damping_v", "damping_omega", "density",
-                                                     "core_radius")},
-    }  # fmt: skip
+        "params": {
+            k: getattr(params, k)
+            for k in (
+                "mass",
+                "inertia",
+                "damping_u",
+                "damping_v",
+                "damping_omega",
+                "density",
+                "core_radius",
+            )
+        },
+    }
     write_json(out / "summary.json", summary)
     if json:
         print_json(summary)
     else:
-        typer.echo(f"mean u {cycle.mean_u:.4f} BL/s, u amplitude {cycle.u_amplitude:.4f}, "
-                   f"omega amplitude {cycle.omega_amplitude:.4f} rad/s, period "
-                   f"{cycle.period:.3f} s ({run.steps} steps, {wall:.2f} s)")  # fmt: skip
+        typer.echo(
+            f"mean u {cycle.mean_u:.4f} BL/s, u amplitude {cycle.u_amplitude:.4f}, "
+            f"omega amplitude {cycle.omega_amplitude:.4f} rad/s, period "
+            f"{cycle.period:.3f} s ({run.steps} steps, {wall:.2f} s)"
+        )
     if not math.isfinite(cycle.mean_u):
         raise SimulationError("the trajectory's mean speed is not finite")

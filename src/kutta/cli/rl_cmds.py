@@ -22,8 +22,9 @@ from kutta.cli.app import (
 )
 from kutta.errors import ParameterError
 
-_STAGE_HELP = ("Stage: pretrain, surrogate-dpg, surrogate-dpg-random-init, transfer or "
-               "direct-swimmer.")  # fmt: skip
+_STAGE_HELP = (
+    "Stage: pretrain, surrogate-dpg, surrogate-dpg-random-init, transfer or direct-swimmer."
+)
 
 
 @app.command()
@@ -67,9 +68,15 @@ def train(
     resolved = load_config(stage, config, overrides)
     with open_executor(executor, workers, address) as runner:
         result = run_training(resolved, out, resume=resume, executor=runner)
-    print_json({"run_dir": str(result.run_dir), "iterations": result.iterations,
-                "best_reward": result.best_reward if result.iterations else None,
-                "best_iteration": result.best_iteration, "pretrain": result.pretrain})  # fmt: skip
+    print_json(
+        {
+            "run_dir": str(result.run_dir),
+            "iterations": result.iterations,
+            "best_reward": result.best_reward if result.iterations else None,
+            "best_iteration": result.best_iteration,
+            "pretrain": result.pretrain,
+        }
+    )
 
 
 @app.command()
@@ -99,8 +106,16 @@ def evaluate(
     if not 0.0 <= transient < seconds:
         raise ParameterError(f"--transient must lie in [0, {seconds}), got {transient!r}")
     with open_executor(executor, workers, address) as runner:
-        report = evaluate_policy(checkpoint, backend, targets, sleigh_params, seconds,
-                                 transient, float(np.radians(theta_target)), runner)  # fmt: skip
+        report = evaluate_policy(
+            checkpoint,
+            backend,
+            targets,
+            sleigh_params,
+            seconds,
+            transient,
+            float(np.radians(theta_target)),
+            runner,
+        )
     write_evaluation(report, out, title=f"{checkpoint} on {backend}")
     print_json(report.summary())
 
@@ -125,7 +140,9 @@ def plot_runs(
             rows = [r for r in csv.DictReader(handle) if r.get(column)]
         if rows and column not in rows[0]:
             raise ParameterError(f"{path} has no column {column!r}")
-        curves[run.name] = (np.array([int(r["iteration"]) for r in rows]),
-                            np.array([float(r[column]) for r in rows]))  # fmt: skip
+        curves[run.name] = (
+            np.array([int(r["iteration"]) for r in rows]),
+            np.array([float(r[column]) for r in rows]),
+        )
     save_png(learning_curves(curves, ylabel=column), out)
     print_json({"figure": str(out), "runs": [str(r) for r in runs]})

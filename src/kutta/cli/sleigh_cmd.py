@@ -55,9 +55,13 @@ def sleigh(
 
     started = time.perf_counter()
     t, states, torques = simulate(
-        parameters, lambda times: amplitude * np.sin(frequency * times), duration, dt,
-        substeps, hold=hold,
-    )  # fmt: skip
+        parameters,
+        lambda times: amplitude * np.sin(frequency * times),
+        duration,
+        dt,
+        substeps,
+        hold=hold,
+    )
     wall = time.perf_counter() - started
     cycle = analyse(t, states[:, 0], states[:, 1], window)
 
@@ -65,9 +69,12 @@ def sleigh(
     from kutta.plotting.sleigh import serpentine_and_limit_cycle
 
     figure = serpentine_and_limit_cycle(
-        t, states, cycle, 2.0 * math.pi / frequency,
+        t,
+        states,
+        cycle,
+        2.0 * math.pi / frequency,
         title=f"Chaplygin sleigh ({params or preset}), tau = {amplitude:g} sin({frequency:g} t)",
-    )  # fmt: skip
+    )
     summary = {
         **cycle.as_dict(),
         "amplitude": amplitude,
@@ -86,8 +93,13 @@ def sleigh(
         "integration": {"duration": duration, "dt": dt, "substeps": substeps, "window": window},
     }
     torque_column = np.append(torques, np.nan)  # no torque acts after the last sample
-    save_npz(out / "trajectory.npz", t=t, states=states, torque=torques,
-             state_fields=np.array(STATE_FIELDS))  # fmt: skip
+    save_npz(
+        out / "trajectory.npz",
+        t=t,
+        states=states,
+        torque=torques,
+        state_fields=np.array(STATE_FIELDS),
+    )
     header = ",".join(["t", *STATE_FIELDS, "torque"])
     rows = np.column_stack([t, states, torque_column])
     lines = [header] + [",".join(f"{v:.10g}" for v in row) for row in rows]

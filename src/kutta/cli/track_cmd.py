@@ -9,10 +9,14 @@ import typer
 
 from kutta.cli.app import CheckpointArgument, app, print_json, reports_errors
 
-_PATH_HELP = ("line, sinusoid, circle (sized like the paper's Fig. 9; docs/tracking.md) or a "
-              "CSV file of x,y points in BL.")  # fmt: skip
-_SPEEDS_HELP = ("Piecewise-constant reference speed TIME:SPEED,... in seconds and BL/s, e.g. "
-                "'0:1.0,100:1.5' (default: the path's own, changing at 100 s).")  # fmt: skip
+_PATH_HELP = (
+    "line, sinusoid, circle (sized like the paper's Fig. 9; docs/tracking.md) or a "
+    "CSV file of x,y points in BL."
+)
+_SPEEDS_HELP = (
+    "Piecewise-constant reference speed TIME:SPEED,... in seconds and BL/s, e.g. "
+    "'0:1.0,100:1.5' (default: the path's own, changing at 100 s)."
+)
 
 
 @app.command()
@@ -44,8 +48,9 @@ def track(
     """
     from kutta.experiments.track_checkpoint import track_to_directory
 
-    report = track_to_directory(checkpoint, path, out, speeds, backend, sight_horizon,
-                                max_seconds, sleigh_params, seed)  # fmt: skip
+    report = track_to_directory(
+        checkpoint, path, out, speeds, backend, sight_horizon, max_seconds, sleigh_params, seed
+    )
     if json_output:
         print_json(report)
         return

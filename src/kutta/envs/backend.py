@@ -50,8 +50,11 @@ def foil_outline(points: int = 40, thickness: float = 0.18) -> np.ndarray:
     """
     beta = np.linspace(0.0, np.pi, points)
     xc = 0.5 * (1.0 - np.cos(beta))
-    half = 5.0 * thickness * (0.2969 * np.sqrt(xc) - 0.1260 * xc - 0.3516 * xc**2
-                              + 0.2843 * xc**3 - 0.1036 * xc**4)  # fmt: skip
+    half = (
+        5.0
+        * thickness
+        * (0.2969 * np.sqrt(xc) - 0.1260 * xc - 0.3516 * xc**2 + 0.2843 * xc**3 - 0.1036 * xc**4)
+    )
     upper = np.stack([0.5 - xc, half], axis=1)
     lower = np.stack([0.5 - xc[::-1], -half[::-1]], axis=1)
     return np.concatenate([upper, lower[1:-1]])

@@ -106,12 +106,17 @@ class TaskRunner:
         kinematics = self.backend.kinematics()
         size = self.backend.batch_size
         info: dict[str, np.ndarray] = {
-            "x": kinematics[:, 2].copy(), "y": kinematics[:, 3].copy(),
-            "theta": kinematics[:, 4].copy(), "u": kinematics[:, 0].copy(),
-            "omega": kinematics[:, 1].copy(), "torque": self.torque.copy(),
-            "time": np.full(size, self.time), "u_target": self.u_target.copy(),
-            "theta_target": self.theta_target.copy(), "theta_error": self._theta_error.copy(),
-        }  # fmt: skip
+            "x": kinematics[:, 2].copy(),
+            "y": kinematics[:, 3].copy(),
+            "theta": kinematics[:, 4].copy(),
+            "u": kinematics[:, 0].copy(),
+            "omega": kinematics[:, 1].copy(),
+            "torque": self.torque.copy(),
+            "time": np.full(size, self.time),
+            "u_target": self.u_target.copy(),
+            "theta_target": self.theta_target.copy(),
+            "theta_error": self._theta_error.copy(),
+        }
         info.update(self.backend.extras())
         return info
 

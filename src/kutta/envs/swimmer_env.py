@@ -129,8 +129,13 @@ class SwimmerEnv(SwimmingEnv):
         torque_limit: float = 4.0,
         render_mode: str | None = None,
     ) -> None:
-        config = TaskConfig(dt=dt, episode_seconds=episode_seconds, torque_limit=torque_limit,
-                            u_target_range=u_target_range)  # fmt: skip
-        backend = SwimmerBackend(resolve_swimmer_params(params), 1, config.dt, foil, panels,
-                                 substeps)  # fmt: skip
+        config = TaskConfig(
+            dt=dt,
+            episode_seconds=episode_seconds,
+            torque_limit=torque_limit,
+            u_target_range=u_target_range,
+        )
+        backend = SwimmerBackend(
+            resolve_swimmer_params(params), 1, config.dt, foil, panels, substeps
+        )
         super().__init__(backend, config, render_mode)

@@ -84,5 +84,7 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
 
 def _first(infos: dict[str, np.ndarray]) -> dict[str, Any]:
     """The info of body 0 as plain Python values (scalars, or lists for vector entries)."""
-    return {key: value[0].item() if value[0].ndim == 0 else value[0].tolist()
-            for key, value in infos.items()}  # fmt: skip
+    return {
+        key: value[0].item() if value[0].ndim == 0 else value[0].tolist()
+        for key, value in infos.items()
+    }

@@ -153,10 +153,19 @@ def observe(
         SimulationError: if a state is non-finite or outside the observation bounds.
     """
     u, omega = kinematics[:, 0], kinematics[:, 1]
-    if not (np.all(np.isfinite(kinematics)) and np.all(np.abs(u) <= SPEED_BOUND)
-            and np.all(np.abs(omega) <= YAW_RATE_BOUND)):  # fmt: skip
-        bad = int(np.argmax(~np.isfinite(u) | (np.abs(u) > SPEED_BOUND)
-                            | ~np.isfinite(omega) | (np.abs(omega) > YAW_RATE_BOUND)))  # fmt: skip
+    if not (
+        np.all(np.isfinite(kinematics))
+        and np.all(np.abs(u) <= SPEED_BOUND)
+        and np.all(np.abs(omega) <= YAW_RATE_BOUND)
+    ):
+        bad = int(
+            np.argmax(
+                ~np.isfinite(u)
+                | (np.abs(u) > SPEED_BOUND)
+                | ~np.isfinite(omega)
+                | (np.abs(omega) > YAW_RATE_BOUND)
+            )
+        )
         raise SimulationError(
             f"state left the physical envelope (|u| <= {SPEED_BOUND}, |omega| <= "
             f"{YAW_RATE_BOUND}, finite): u = {float(u[bad])!r}, omega = {float(omega[bad])!r}"

@@ -91,8 +91,12 @@ class SleighVectorEnv(SwimmingVectorEnv):
         torque_limit: float = 4.0,
         substeps: int = DEFAULT_SUBSTEPS,
     ) -> None:
-        config = TaskConfig(dt=dt, episode_seconds=episode_seconds, torque_limit=torque_limit,
-                            u_target_range=u_target_range)  # fmt: skip
+        config = TaskConfig(
+            dt=dt,
+            episode_seconds=episode_seconds,
+            torque_limit=torque_limit,
+            u_target_range=u_target_range,
+        )
         super().__init__(
             SleighBackend(resolve_params(params), num_envs, config.dt, substeps), config
         )

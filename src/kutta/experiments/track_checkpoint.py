@@ -53,8 +53,19 @@ BUILTIN_PATHS: dict[str, Callable[[], Path]] = {
 DEFAULT_SPEEDS = {"line": "0:1.0,100:1.5", "sinusoid": "0:1.5,100:1.0", "circle": "0:1.0,100:1.5"}
 
 #: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, rad, BL).
-TRAJECTORY_COLUMNS = ("t", "x", "y", "theta", "u", "omega", "raw_action", "torque",
-                      "u_reference", "theta_target", "cross_track")  # fmt: skip
+TRAJECTORY_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "theta",
+    "u",
+    "omega",
+    "raw_action",
+    "torque",
+    "u_reference",
+    "theta_target",
+    "cross_track",
+)
 
 
 def resolve_path(name: str) -> tuple[str, Path]:
@@ -188,22 +199,47 @@ def write_tracking(
     directory = FilePath(out)
     directory.mkdir(parents=True, exist_ok=True)
     raw = result.raw_action if result.raw_action is not None else np.full(result.t.size, np.nan)
-    columns = np.column_stack((result.t, result.position, result.theta, result.u, result.omega,
-                               raw, result.torque, result.u_reference, result.theta_target,
-                               result.cross_track))  # fmt: skip
-    save_npz(directory / "trajectory.npz", reference_path=path.points,
-             **{name: columns[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)})  # fmt: skip
-    lines = [",".join(TRAJECTORY_COLUMNS)] + [",".join(repr(float(v)) for v in row)
-                                              for row in columns]  # fmt: skip
+    columns = np.column_stack(
+        (
+            result.t,
+            result.position,
+            result.theta,
+            result.u,
+            result.omega,
+            raw,
+            result.torque,
+            result.u_reference,
+            result.theta_target,
+            result.cross_track,
+        )
+    )
+    save_npz(
+        directory / "trajectory.npz",
+        reference_path=path.points,
+        **{name: columns[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)},
+    )
+    lines = [",".join(TRAJECTORY_COLUMNS)] + [
+        ",".join(repr(float(v)) for v in row) for row in columns
+    ]
     write_text(directory / "trajectory.csv", "\n".join(lines) + "\n")
     path.to_csv(directory / "path.csv")
-    trace = TrackingTrace(str((details or {}).get("backend", "policy")), result.t,
-                          result.position, result.u, result.u_reference, result.torque,
-                          result.raw_action)  # fmt: skip
+    trace = TrackingTrace(
+        str((details or {}).get("backend", "policy")),
+        result.t,
+        result.position,
+        result.u,
+        result.u_reference,
+        result.torque,
+        result.raw_action,
+    )
     figure = tracking_figure([TrackingCase(name, path.points, [trace])])
     save_png(figure, directory / "tracking.png")
-    report = {"path": name, "path_length": path.length, **dict(details or {}),
-              "metrics": result.metrics()}  # fmt: skip
+    report = {
+        "path": name,
+        "path_length": path.length,
+        **dict(details or {}),
+        "metrics": result.metrics(),
+    }
     write_json(directory / "metrics.json", report)
     return report
 
@@ -237,9 +273,24 @@ def track_to_directory(
             f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {backend!r}"
         )
     load_actor(checkpoint)  # refuse a bad checkpoint before the (slow) run
-    result = track_checkpoint(checkpoint, path, schedule, backend, sight_horizon, max_seconds,
-                              sleigh_params, seed, swimmer_options)  # fmt: skip
-    details = {"checkpoint": str(checkpoint), "backend": backend, "speeds": spec,
-               "sight_horizon": sight_horizon, "max_seconds": max_seconds, "seed": seed,
-               **({"sleigh_params": sleigh_params} if backend == "sleigh" else {})}  # fmt: skip
+    result = track_checkpoint(
+        checkpoint,
+        path,
+        schedule,
+        backend,
+        sight_horizon,
+        max_seconds,
+        sleigh_params,
+        seed,
+        swimmer_options,
+    )
+    details = {
+        "checkpoint": str(checkpoint),
+        "backend": backend,
+        "speeds": spec,
+        "sight_horizon": sight_horizon,
+        "max_seconds": max_seconds,
+        "seed": seed,
+        **({"sleigh_params": sleigh_params} if backend == "sleigh" else {}),
+    }
     return write_tracking(result, path, out, name, details)

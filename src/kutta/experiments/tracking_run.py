@@ -126,9 +126,14 @@ def track(
         )
     pursuer = PurePursuit(path, sight_horizon)
     start, heading = path.points[0], _initial_heading(path)
-    observation, info = env.reset(seed=seed, options={
-        "u_target": schedule.at(0.0), "theta_target": heading,
-        "initial_state": [0.0, 0.0, start[0], start[1], heading]})  # fmt: skip
+    observation, info = env.reset(
+        seed=seed,
+        options={
+            "u_target": schedule.at(0.0),
+            "theta_target": heading,
+            "initial_state": [0.0, 0.0, start[0], start[1], heading],
+        },
+    )
     rows: list[list[float]] = []
     indices: list[int] = []
     steps = round(max_seconds / env.config.dt)
@@ -138,19 +143,38 @@ def track(
         observation = env.set_targets(u_target=schedule.at(info["time"]), theta_target=target)
         action = np.asarray(policy(observation), dtype=np.float32).reshape(1)
         observation, _, _, truncated, info = env.step(np.clip(action, -1.0, 1.0))
-        rows.append([info["time"], info["x"], info["y"], info["theta"], info["u"],
-                     info["omega"], info["torque"], info["u_target"], target])  # fmt: skip
+        rows.append(
+            [
+                info["time"],
+                info["x"],
+                info["y"],
+                info["theta"],
+                info["u"],
+                info["omega"],
+                info["torque"],
+                info["u_target"],
+                target,
+            ]
+        )
         if pursuer.finished or truncated:
             break
     data = np.array(rows)
     position = data[:, 1:3]
     return TrackingResult(
-        t=data[:, 0], position=position, theta=data[:, 3], u=data[:, 4], omega=data[:, 5],
-        torque=data[:, 6], u_reference=data[:, 7], theta_target=data[:, 8],
+        t=data[:, 0],
+        position=position,
+        theta=data[:, 3],
+        u=data[:, 4],
+        omega=data[:, 5],
+        torque=data[:, 6],
+        u_reference=data[:, 7],
+        theta_target=data[:, 8],
         cross_track=path.cross_track_distance(position),
-        completed=float(np.max(_progress(path, position, np.array(indices),
-                                          PROGRESS_WINDOW * sight_horizon))) / path.length,
-    )  # fmt: skip
+        completed=float(
+            np.max(_progress(path, position, np.array(indices), PROGRESS_WINDOW * sight_horizon))
+        )
+        / path.length,
+    )
 
 
 #: Window behind the pursuer's target, in sight horizons, where the body's progress is sought.

@@ -112,9 +112,14 @@ def _figure_panels(data: TransitionDataset, result: FitResult) -> tuple[Any, Any
         _title(data), u[shown], omega[shown], model_u[shown], model_omega[shown]
     )
     field_panel = VectorFieldPanel(
-        _title(data), t[shown], np.gradient(u, t)[shown], np.gradient(omega, t)[shown],
-        model_t[shown], model_du[shown], model_domega[shown],
-    )  # fmt: skip
+        _title(data),
+        t[shown],
+        np.gradient(u, t)[shown],
+        np.gradient(omega, t)[shown],
+        model_t[shown],
+        model_du[shown],
+        model_domega[shown],
+    )
     return cycle_panel, field_panel
 
 

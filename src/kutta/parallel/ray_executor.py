@@ -47,13 +47,18 @@ class RayExecutor(Executor):
         if not self._ray.is_initialized():
             runtime_env = {"env_vars": dict.fromkeys(THREAD_VARIABLES, "1")}
             if address is None:
-                self._ray.init(num_cpus=self.workers, include_dashboard=False,
-                               runtime_env=runtime_env, log_to_driver=False)  # fmt: skip
+                self._ray.init(
+                    num_cpus=self.workers,
+                    include_dashboard=False,
+                    runtime_env=runtime_env,
+                    log_to_driver=False,
+                )
             else:
                 self._ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
             self._started_here = True
-        self._remote = self._ray.remote(num_cpus=1, max_retries=self.retries,
-                                        retry_exceptions=True)(_call)  # fmt: skip
+        self._remote = self._ray.remote(
+            num_cpus=1, max_retries=self.retries, retry_exceptions=True
+        )(_call)
 
     def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
         references = [self._remote.remote(function, item, self.warm_up) for item in items]

@@ -34,8 +34,14 @@ def serpentine_and_limit_cycle(
     samples = max(1, round(forcing_period / (t[1] - t[0])))
     if samples < len(t):
         mean_path = moving_average(np.stack([x, y], axis=1), samples)
-        path_axes.plot(mean_path[:, 0], mean_path[:, 1], "--", color="tab:red", lw=1.5,
-                       label="mean over one period")  # fmt: skip
+        path_axes.plot(
+            mean_path[:, 0],
+            mean_path[:, 1],
+            "--",
+            color="tab:red",
+            lw=1.5,
+            label="mean over one period",
+        )
     path_axes.set_aspect("equal", adjustable="datalim")
     path_axes.set_xlabel(f"x [{length_unit}]")
     path_axes.set_ylabel(f"y [{length_unit}]")
@@ -44,8 +50,9 @@ def serpentine_and_limit_cycle(
     u, omega = states[:, 0], states[:, 1]
     cycle_axes.plot(omega[~in_window], u[~in_window], color="0.75", lw=0.8, label="transient")
     cycle_axes.plot(omega[in_window], u[in_window], color="tab:blue", lw=1.2, label="limit cycle")
-    cycle_axes.axhline(cycle.mean_u, color="tab:red", ls=":", lw=1.0,
-                       label=f"u0 = {cycle.mean_u:.3f}")  # fmt: skip
+    cycle_axes.axhline(
+        cycle.mean_u, color="tab:red", ls=":", lw=1.0, label=f"u0 = {cycle.mean_u:.3f}"
+    )
     cycle_axes.set_xlabel("omega [rad/s]" if length_unit == "BL" else "omega [-]")
     cycle_axes.set_ylabel(f"u [{length_unit}/s]" if length_unit == "BL" else "u [-]")
     cycle_axes.legend(loc="best", fontsize="small")

@@ -6,9 +6,16 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
-def swimmer_figure(x: np.ndarray, y: np.ndarray, u: np.ndarray, omega: np.ndarray,
-                   wake_positions: np.ndarray, wake_circulations: np.ndarray,
-                   outline: np.ndarray | None = None, window_start: int = 0) -> Figure:  # fmt: skip
+def swimmer_figure(
+    x: np.ndarray,
+    y: np.ndarray,
+    u: np.ndarray,
+    omega: np.ndarray,
+    wake_positions: np.ndarray,
+    wake_circulations: np.ndarray,
+    outline: np.ndarray | None = None,
+    window_start: int = 0,
+) -> Figure:
     """Path (black), wake vortices coloured by sign, limit cycle in (u, omega) as an inset.
 
     Args:
@@ -23,11 +30,24 @@ def swimmer_figure(x: np.ndarray, y: np.ndarray, u: np.ndarray, omega: np.ndarra
     positive = wake_circulations > 0.0
     strength = np.abs(wake_circulations)
     size = 2.0 + 30.0 * strength / max(float(strength.max(initial=0.0)), 1e-12)
-    axes.scatter(wake_positions[positive, 0], wake_positions[positive, 1], s=size[positive],
-                 color="tab:red", alpha=0.6, linewidths=0, label="CCW vortices")  # fmt: skip
-    axes.scatter(wake_positions[~positive, 0], wake_positions[~positive, 1],
-                 s=size[~positive], color="tab:blue", alpha=0.6, linewidths=0,
-                 label="CW vortices")  # fmt: skip
+    axes.scatter(
+        wake_positions[positive, 0],
+        wake_positions[positive, 1],
+        s=size[positive],
+        color="tab:red",
+        alpha=0.6,
+        linewidths=0,
+        label="CCW vortices",
+    )
+    axes.scatter(
+        wake_positions[~positive, 0],
+        wake_positions[~positive, 1],
+        s=size[~positive],
+        color="tab:blue",
+        alpha=0.6,
+        linewidths=0,
+        label="CW vortices",
+    )
     axes.plot(x, y, "k-", linewidth=1.0, label="path")
     if outline is not None:
         axes.fill(outline[:, 0], outline[:, 1], color="0.2")

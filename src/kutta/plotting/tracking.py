@@ -64,18 +64,28 @@ def tracking_figure(cases: Sequence[TrackingCase], title: str = "") -> Figure:
     columns = max(len(cases), 1)
     figure = Figure(figsize=(4.6 * columns, 10.0))
     for column, case in enumerate(cases):
-        path, speed, torque = (figure.add_subplot(3, columns, row * columns + column + 1)
-                               for row in range(3))  # fmt: skip
-        path.plot(case.reference[:, 0], case.reference[:, 1], color="0.5", ls="--", lw=1.2,
-                  label="reference")  # fmt: skip
+        path, speed, torque = (
+            figure.add_subplot(3, columns, row * columns + column + 1) for row in range(3)
+        )
+        path.plot(
+            case.reference[:, 0],
+            case.reference[:, 1],
+            color="0.5",
+            ls="--",
+            lw=1.2,
+            label="reference",
+        )
         for index, trace in enumerate(case.traces):
             colour = COLOURS[index % len(COLOURS)]
             _draw_trace(path, speed, torque, trace, colour, first=index == 0)
         path.set(xlabel="x [BL]", ylabel="y [BL]", title=f"(p) {case.name}: path")
         path.set_aspect("equal", adjustable="datalim")
         speed.set(xlabel="t [s]", ylabel="u [BL/s]", title="(v) speed, reference dashed")
-        torque.set(xlabel="t [s]", ylabel="torque [-]",
-                   title="(T) raw output a (solid), applied torque (thin)")  # fmt: skip
+        torque.set(
+            xlabel="t [s]",
+            ylabel="torque [-]",
+            title="(T) raw output a (solid), applied torque (thin)",
+        )
         for axes in (path, speed, torque):
             axes.grid(alpha=0.3)
             axes.legend(fontsize=7)
@@ -89,13 +99,18 @@ def _draw_trace(
     path: Axes, speed: Axes, torque: Axes, trace: TrackingTrace, colour: str, first: bool
 ) -> None:
     """Draw one trace on the three panels of its column."""
-    path.plot(trace.position[:, 0], trace.position[:, 1], color=colour, lw=0.9,
-              label=trace.label)  # fmt: skip
+    path.plot(trace.position[:, 0], trace.position[:, 1], color=colour, lw=0.9, label=trace.label)
     speed.plot(trace.times, trace.u, color=colour, lw=0.8, label=trace.label)
-    speed.plot(trace.times, trace.u_reference, color=colour if not first else "0.3", ls="--",
-               lw=1.0, label="reference" if first else None)  # fmt: skip
+    speed.plot(
+        trace.times,
+        trace.u_reference,
+        color=colour if not first else "0.3",
+        ls="--",
+        lw=1.0,
+        label="reference" if first else None,
+    )
     if trace.raw_action is not None:
-        torque.plot(trace.times, trace.raw_action, color=colour, lw=0.8,
-                    label=f"{trace.label}: a")  # fmt: skip
-    torque.plot(trace.times, trace.torque, color=colour, lw=0.5, alpha=0.6,
-                label=f"{trace.label}: torque")  # fmt: skip
+        torque.plot(trace.times, trace.raw_action, color=colour, lw=0.8, label=f"{trace.label}: a")
+    torque.plot(
+        trace.times, trace.torque, color=colour, lw=0.5, alpha=0.6, label=f"{trace.label}: torque"
+    )

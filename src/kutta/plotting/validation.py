@@ -8,8 +8,9 @@ from matplotlib.figure import Figure
 from kutta.validation.cases import CaseResult
 
 
-def wagner_figure(s: np.ndarray, ratio: np.ndarray, s_exact: np.ndarray,
-                  phi_exact: np.ndarray) -> Figure:  # fmt: skip
+def wagner_figure(
+    s: np.ndarray, ratio: np.ndarray, s_exact: np.ndarray, phi_exact: np.ndarray
+) -> Figure:
     """Lift after an impulsive start / steady lift against reduced time, with Wagner's.
 
     Args: s (T,) reduced time 2 U t / c; ratio (T,) L / L_steady; s_exact, phi_exact (K,).
@@ -30,8 +31,9 @@ def wagner_figure(s: np.ndarray, ratio: np.ndarray, s_exact: np.ndarray,
     return figure
 
 
-def pressure_figure(x: np.ndarray, cp: np.ndarray, x_exact: np.ndarray,
-                    cp_exact: np.ndarray) -> Figure:  # fmt: skip
+def pressure_figure(
+    x: np.ndarray, cp: np.ndarray, x_exact: np.ndarray, cp_exact: np.ndarray
+) -> Figure:
     """Cp of the panel method (N,) at x/c (N,) against the exact Joukowski distribution."""
     figure = Figure(figsize=(6.0, 4.0))
     axes = figure.add_subplot()
@@ -64,8 +66,9 @@ def summary_figure(result: CaseResult) -> Figure:
     figure = Figure(figsize=(4.0, 3.0))
     axes = figure.add_subplot()
     values = [max(abs(result.error), 1e-18), result.tolerance]
-    axes.bar(["|error|", "tolerance"], values, color=["tab:green" if result.passed
-                                                       else "tab:red", "0.6"])  # fmt: skip
+    axes.bar(
+        ["|error|", "tolerance"], values, color=["tab:green" if result.passed else "tab:red", "0.6"]
+    )
     axes.set_yscale("log")
     axes.set_title(result.name)
     return figure

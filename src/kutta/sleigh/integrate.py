@@ -27,9 +27,16 @@ DEFAULT_SUBSTEPS = 10
 
 @numba.njit(cache=True, inline="always")
 def _derivative(
-    u: float, w: float, th: float, tau: float, b: float, cu_m: float, mb: float, cw: float,
+    u: float,
+    w: float,
+    th: float,
+    tau: float,
+    b: float,
+    cu_m: float,
+    mb: float,
+    cw: float,
     inv_j: float,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+) -> tuple[float, float, float, float, float]:
     """Eqs. (6)-(10) for one sleigh; symbols as in the paper (w = omega, j = I + m b^2)."""
     c = math.cos(th)
     s = math.sin(th)
@@ -44,9 +51,16 @@ def _derivative(
 
 @numba.njit(cache=True)
 def _advance_kernel(
-    state: np.ndarray, torque_nodes: np.ndarray, h: float, substeps: int, b: float,
-    cu_m: float, mb: float, cw: float, inv_j: float,
-) -> np.ndarray:  # fmt: skip
+    state: np.ndarray,
+    torque_nodes: np.ndarray,
+    h: float,
+    substeps: int,
+    b: float,
+    cu_m: float,
+    mb: float,
+    cw: float,
+    inv_j: float,
+) -> np.ndarray:
     """RK4 over ``substeps`` steps of ``h``; torque_nodes is (B, 1) held or (B, 2 n + 1)."""
     out = state.copy()
     batch = state.shape[0]
@@ -61,12 +75,29 @@ def _advance_kernel(
                 t1 = torque_nodes[i, 2 * k + 1]
                 t2 = torque_nodes[i, 2 * k + 2]
             a = _derivative(u, w, th, t0, b, cu_m, mb, cw, inv_j)
-            q = _derivative(u + 0.5 * h * a[0], w + 0.5 * h * a[1], th + 0.5 * h * a[4], t1,
-                            b, cu_m, mb, cw, inv_j)  # fmt: skip
-            r = _derivative(u + 0.5 * h * q[0], w + 0.5 * h * q[1], th + 0.5 * h * q[4], t1,
-                            b, cu_m, mb, cw, inv_j)  # fmt: skip
-            e = _derivative(u + h * r[0], w + h * r[1], th + h * r[4], t2,
-                            b, cu_m, mb, cw, inv_j)  # fmt: skip
+            q = _derivative(
+                u + 0.5 * h * a[0],
+                w + 0.5 * h * a[1],
+                th + 0.5 * h * a[4],
+                t1,
+                b,
+                cu_m,
+                mb,
+                cw,
+                inv_j,
+            )
+            r = _derivative(
+                u + 0.5 * h * q[0],
+                w + 0.5 * h * q[1],
+                th + 0.5 * h * q[4],
+                t1,
+                b,
+                cu_m,
+                mb,
+                cw,
+                inv_j,
+            )
+            e = _derivative(u + h * r[0], w + h * r[1], th + h * r[4], t2, b, cu_m, mb, cw, inv_j)
             g = h / 6.0
             u += g * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0])
             w += g * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1])
@@ -114,10 +145,16 @@ def advance(
         )
     b = params.constraint_distance
     result: np.ndarray = _advance_kernel(
-        state, np.ascontiguousarray(nodes), dt / substeps, substeps, b,
-        params.damping_u / params.mass, params.mass * b, params.damping_omega,
+        state,
+        np.ascontiguousarray(nodes),
+        dt / substeps,
+        substeps,
+        b,
+        params.damping_u / params.mass,
+        params.mass * b,
+        params.damping_omega,
         1.0 / params.effective_inertia,
-    )  # fmt: skip
+    )
     return result
 
 

@@ -69,14 +69,20 @@ class SleighParams:
     @classmethod
     def low_speed(cls) -> SleighParams:
         """The paper's low-speed surrogate, fitted to the swimmer at ``tau = sin t``."""
-        return cls(mass=0.93, inertia=0.98, constraint_distance=0.068, damping_u=0.041,
-                   damping_omega=0.0043)  # fmt: skip
+        return cls(
+            mass=0.93,
+            inertia=0.98,
+            constraint_distance=0.068,
+            damping_u=0.041,
+            damping_omega=0.0043,
+        )
 
     @classmethod
     def high_speed(cls) -> SleighParams:
         """The paper's high-speed surrogate, fitted to the swimmer at ``tau = 1.2 sin t``."""
-        return cls(mass=0.36, inertia=0.93, constraint_distance=0.17, damping_u=0.026,
-                   damping_omega=0.058)  # fmt: skip
+        return cls(
+            mass=0.36, inertia=0.93, constraint_distance=0.17, damping_u=0.026, damping_omega=0.058
+        )
 
     @classmethod
     def preset(cls, name: str) -> SleighParams:

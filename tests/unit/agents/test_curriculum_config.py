@@ -29,14 +29,16 @@ def test_paper_schedule() -> None:
         (["exploration.kind=greedy"], "exploration.kind must be one of epsilon-greedy"),
         (["iterations=0"], "iterations must be a whole number >= 1, got 0"),
         (["curriculum.starts=[0, 10]"], "must be non-empty lists of one length"),
-        (["curriculum.starts=[5]", "curriculum.lows=[1]", "curriculum.highs=[1]"],
-         "must begin at 0"),
+        (
+            ["curriculum.starts=[5]", "curriculum.lows=[1]", "curriculum.highs=[1]"],
+            "must begin at 0",
+        ),
         (["environment.backend=fluid"], "environment.backend must be one of sleigh, swimmer"),
         (["init.actor=checkpoint"], "init.checkpoint must name a checkpoint"),
         (["stage=transfer"], "stage cannot be overridden"),
         (["alpha"], "--set expects key=value"),
     ],
-)  # fmt: skip
+)
 def test_bad_settings_are_named(overrides: list[str], message: str) -> None:
     with pytest.raises(ParameterError, match=message):
         load_config("surrogate-dpg", None, overrides)

@@ -44,8 +44,11 @@ def test_critic_targets_eq_15() -> None:
     actor, critic = Actor(), Critic()
     _constant(actor, 0.5)
     _constant(critic, -3.0)
-    batch = {"rewards": np.array([-1.0, -2.0]), "next_states": np.zeros((2, 4)),
-             "terminated": np.array([False, True])}  # fmt: skip
+    batch = {
+        "rewards": np.array([-1.0, -2.0]),
+        "next_states": np.zeros((2, 4)),
+        "terminated": np.array([False, True]),
+    }
     targets = critic_targets(actor, critic, batch, gamma=0.9)
     # r + gamma Q(s', mu(s')) = -1 + 0.9 * -3; a terminal state does not bootstrap.
     np.testing.assert_allclose(targets[:, 0], [-1.0 - 2.7, -2.0])
@@ -100,9 +103,13 @@ def test_frozen_actor_is_not_fitted() -> None:
     critic.initialise(rng)
     before = actor.flat_parameters()
     buffer = ReplayBuffer(100)
-    buffer.add(rng.normal(size=(40, 4)).astype(np.float32), rng.normal(size=(40, 1)),
-               rng.normal(size=40), rng.normal(size=(40, 4)).astype(np.float32),
-               np.zeros(40, dtype=bool))  # fmt: skip
+    buffer.add(
+        rng.normal(size=(40, 4)).astype(np.float32),
+        rng.normal(size=(40, 1)),
+        rng.normal(size=40),
+        rng.normal(size=(40, 4)).astype(np.float32),
+        np.zeros(40, dtype=bool),
+    )
     learner = Learner.create(actor, critic, AdamSettings())
     result = update(learner, buffer, rng, DPGSettings(sample_size=40), alpha=0.0)
     np.testing.assert_array_equal(actor.flat_parameters(), before)

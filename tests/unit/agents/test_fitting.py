@@ -26,8 +26,9 @@ def test_kernel_matches_torch_adam() -> None:
     model = FittedNetwork(critic, settings)
     loss = fit(model, inputs, targets, order, batch_size=32)
     betas = (settings.beta1, settings.beta2)
-    optimiser = torch.optim.Adam(reference.parameters(), lr=settings.learning_rate, betas=betas,
-                                 eps=settings.epsilon)  # fmt: skip
+    optimiser = torch.optim.Adam(
+        reference.parameters(), lr=settings.learning_rate, betas=betas, eps=settings.epsilon
+    )
     x, y = torch.from_numpy(inputs), torch.from_numpy(targets)
     for epoch in range(5):
         for start in range(0, 1000, 32):  # 31 full batches and one of 8, as Keras does
@@ -35,8 +36,9 @@ def test_kernel_matches_torch_adam() -> None:
             optimiser.zero_grad()
             torch.nn.functional.mse_loss(reference(x[index]), y[index]).backward()
             optimiser.step()
-    np.testing.assert_allclose(critic.flat_parameters(), reference.flat_parameters(),
-                               atol=WEIGHT_TOLERANCE)  # fmt: skip
+    np.testing.assert_allclose(
+        critic.flat_parameters(), reference.flat_parameters(), atol=WEIGHT_TOLERANCE
+    )
     assert model.adam.step == 5 * 32
     assert 0.0 < loss < float(np.var(targets))  # it learned something
 

@@ -22,9 +22,15 @@ FLOAT32_ANGLE = 1e-6
 #: 30 s sleigh episodes: long enough for a hold and two changes of the target.
 SHORT = {"params": "low-speed", "episode_seconds": 30.0}
 #: A curriculum whose episodes all change heading: steps, then ramps too, from iteration 2.
-CURRICULUM = HeadingCurriculum(kind="mixed", starts=(0, 2, 4), max_steps=(0.0, 0.2, 0.8),
-                               max_rates=(0.0, 0.02, 0.1), segment_seconds=10.0,
-                               hold_seconds=5.0, fraction=1.0)  # fmt: skip
+CURRICULUM = HeadingCurriculum(
+    kind="mixed",
+    starts=(0, 2, 4),
+    max_steps=(0.0, 0.2, 0.8),
+    max_rates=(0.0, 0.02, 0.1),
+    segment_seconds=10.0,
+    hold_seconds=5.0,
+    fraction=1.0,
+)
 
 
 def _actor() -> dict[str, np.ndarray]:
@@ -57,7 +63,13 @@ def test_bad_schedules_are_refused(
 
 def test_stage_limits_grow_and_bound_the_draws() -> None:
     assert [CURRICULUM.limits(i) for i in (0, 1, 2, 3, 4, 99)] == [
-        (0.0, 0.0), (0.0, 0.0), (0.2, 0.02), (0.2, 0.02), (0.8, 0.1), (0.8, 0.1)]  # fmt: skip
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.2, 0.02),
+        (0.2, 0.02),
+        (0.8, 0.1),
+        (0.8, 0.1),
+    ]
     assert CURRICULUM.draw(0, seed=5, seconds=30.0) is None  # stage 0: no heading changes
     for iteration in (2, 4):
         largest_step, largest_rate = CURRICULUM.limits(iteration)
@@ -86,8 +98,16 @@ def test_draws_are_a_function_of_iteration_and_seed() -> None:
 def test_rollout_follows_the_schedule_and_ignores_batching() -> None:
     weights = _actor()
     explore = ExplorationSettings("epsilon-greedy", 0.2, 3.0)
-    specs = [EpisodeSpec(seed=s, u_target=1.0, theta_target=0.3, exploration=explore,
-                         heading=CURRICULUM.draw(4, s, 30.0)) for s in (1, 2)]  # fmt: skip
+    specs = [
+        EpisodeSpec(
+            seed=s,
+            u_target=1.0,
+            theta_target=0.3,
+            exploration=explore,
+            heading=CURRICULUM.draw(4, s, 30.0),
+        )
+        for s in (1, 2)
+    ]
     specs.append(EpisodeSpec(seed=3, u_target=1.2, exploration=explore))  # constant heading
     together = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs)
     again = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs)
@@ -110,9 +130,12 @@ def test_rollout_follows_the_schedule_and_ignores_batching() -> None:
 
 
 def test_config_round_trip_and_refusals(tmp_path: Path) -> None:
-    overrides = ["heading_curriculum.kind=ramps", "heading_curriculum.starts=[0, 50]",
-                 "heading_curriculum.max_steps=[0.0, 0.5]",
-                 "heading_curriculum.max_rates=[0.01, 0.05]"]  # fmt: skip
+    overrides = [
+        "heading_curriculum.kind=ramps",
+        "heading_curriculum.starts=[0, 50]",
+        "heading_curriculum.max_steps=[0.0, 0.5]",
+        "heading_curriculum.max_rates=[0.01, 0.05]",
+    ]
     config = load_config("surrogate-dpg", None, overrides)
     assert config.heading_curriculum.limits(60) == (0.5, 0.05)
     file = tmp_path / "config.toml"
@@ -129,13 +152,24 @@ def test_config_round_trip_and_refusals(tmp_path: Path) -> None:
 
 
 def test_trainer_draws_schedules_deterministically(tmp_path: Path) -> None:
-    tiny = ["iterations=3", "trajectories_per_iteration=2", "updates_per_iteration=1",
-            "dpg.sample_size=100", "environment.episode_seconds=30.0", "evaluate_every=0",
-            "init.actor=random", "tensorboard=false", "progress_bar=false",
-            "heading_curriculum.kind=mixed", "heading_curriculum.starts=[0, 1]",
-            "heading_curriculum.max_steps=[0.0, 0.8]", "heading_curriculum.max_rates=[0.0, 0.1]",
-            "heading_curriculum.fraction=1.0", "heading_curriculum.hold_seconds=5.0",
-            "heading_curriculum.segment_seconds=10.0"]  # fmt: skip
+    tiny = [
+        "iterations=3",
+        "trajectories_per_iteration=2",
+        "updates_per_iteration=1",
+        "dpg.sample_size=100",
+        "environment.episode_seconds=30.0",
+        "evaluate_every=0",
+        "init.actor=random",
+        "tensorboard=false",
+        "progress_bar=false",
+        "heading_curriculum.kind=mixed",
+        "heading_curriculum.starts=[0, 1]",
+        "heading_curriculum.max_steps=[0.0, 0.8]",
+        "heading_curriculum.max_rates=[0.0, 0.1]",
+        "heading_curriculum.fraction=1.0",
+        "heading_curriculum.hold_seconds=5.0",
+        "heading_curriculum.segment_seconds=10.0",
+    ]
     with_headings = load_config("surrogate-dpg", None, tiny)
     without = load_config("surrogate-dpg", None, [*tiny, "heading_curriculum.kind=none"])
     runs = {}

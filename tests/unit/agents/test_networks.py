@@ -24,8 +24,9 @@ FORWARD_TOLERANCE = 1e-12
 def test_shapes_and_parameter_count() -> None:
     actor, critic = Actor(), Critic()
     assert actor(torch.zeros(7, 4, dtype=torch.float64)).shape == (7, 1)
-    assert critic.value(torch.zeros(7, 4, dtype=torch.float64),
-                        torch.zeros(7, 1, dtype=torch.float64)).shape == (7, 1)  # fmt: skip
+    assert critic.value(
+        torch.zeros(7, 4, dtype=torch.float64), torch.zeros(7, 1, dtype=torch.float64)
+    ).shape == (7, 1)
     # 5 hidden layers of 40: (4+1)*40 + 4*(41*40) + 41 parameters for the actor.
     assert actor.flat_parameters().size == 5 * 40 + 4 * 41 * 40 + 41
     assert critic.flat_parameters().size == 6 * 40 + 4 * 41 * 40 + 41
@@ -49,8 +50,9 @@ def test_numpy_forward_matches_torch() -> None:
     inputs = rng.normal(size=(9, 5))
     with torch.no_grad():
         expected = critic(torch.from_numpy(inputs)).numpy()
-    np.testing.assert_allclose(numpy_forward(critic.numpy_state(), inputs), expected,
-                               atol=FORWARD_TOLERANCE)  # fmt: skip
+    np.testing.assert_allclose(
+        numpy_forward(critic.numpy_state(), inputs), expected, atol=FORWARD_TOLERANCE
+    )
 
 
 def test_initialise_is_seeded_and_glorot() -> None:

@@ -19,11 +19,22 @@ from kutta.errors import ParameterError
 from kutta.parallel import ProcessPoolExecutor
 
 #: A run small enough for a unit test: 10 s episodes, 2 trajectories, 2 updates of 100.
-TINY = ["iterations=5", "trajectories_per_iteration=2", "updates_per_iteration=2",
-        "dpg.sample_size=100", "environment.episode_seconds=10.0", "checkpoint_every=2",
-        "evaluate_every=2", "init.actor=random", "tensorboard=false", "progress_bar=false",
-        "curriculum.starts=[0, 2]", "curriculum.lows=[1.0, 0.8]", "curriculum.highs=[1.0, 1.2]",
-        "curriculum.actor_freeze_iterations=1"]  # fmt: skip
+TINY = [
+    "iterations=5",
+    "trajectories_per_iteration=2",
+    "updates_per_iteration=2",
+    "dpg.sample_size=100",
+    "environment.episode_seconds=10.0",
+    "checkpoint_every=2",
+    "evaluate_every=2",
+    "init.actor=random",
+    "tensorboard=false",
+    "progress_bar=false",
+    "curriculum.starts=[0, 2]",
+    "curriculum.lows=[1.0, 0.8]",
+    "curriculum.highs=[1.0, 1.2]",
+    "curriculum.actor_freeze_iterations=1",
+]
 #: Columns that hold wall-clock times: they differ between runs by nature.
 TIMES = set(trainer.TIME_COLUMNS)
 
@@ -91,10 +102,21 @@ LEARNED_EPOCH_REWARD = -1300.0
 
 
 def test_learning_on_the_surrogate(tmp_path: Path) -> None:
-    config = load_config("surrogate-dpg", None, [
-        "iterations=25", "trajectories_per_iteration=4", "updates_per_iteration=4",
-        "curriculum.actor_freeze_iterations=5", "evaluate_every=0", "tensorboard=false",
-        "progress_bar=false", "checkpoint_every=25", "seed=1"])  # fmt: skip
+    config = load_config(
+        "surrogate-dpg",
+        None,
+        [
+            "iterations=25",
+            "trajectories_per_iteration=4",
+            "updates_per_iteration=4",
+            "curriculum.actor_freeze_iterations=5",
+            "evaluate_every=0",
+            "tensorboard=false",
+            "progress_bar=false",
+            "checkpoint_every=25",
+            "seed=1",
+        ],
+    )
     result = trainer.train(config, tmp_path / "learn")
     rewards = [float(row["episode_reward"]) for row in _rows(tmp_path / "learn")]
     assert np.mean(rewards[:5]) < -1500.0  # the start is far from the threshold
@@ -118,9 +140,15 @@ def test_pretrained_actor_swims_a_periodic_gait() -> None:
 
 def test_swimmer_training_on_a_process_pool_equals_in_process(tmp_path: Path) -> None:
     """m = 2 swimmer trajectories per iteration fill the pool; the run is unchanged."""
-    swimmer = [*TINY, "iterations=2", "environment.backend=swimmer",
-               "environment.episode_seconds=3.0", "exploration.kind=gaussian",
-               "exploration.deviation=0.2", "evaluate_every=0"]  # fmt: skip
+    swimmer = [
+        *TINY,
+        "iterations=2",
+        "environment.backend=swimmer",
+        "environment.episode_seconds=3.0",
+        "exploration.kind=gaussian",
+        "exploration.deviation=0.2",
+        "evaluate_every=0",
+    ]
     config = load_config("direct-swimmer", None, swimmer)
     trainer.train(config, tmp_path / "serial")
     with ProcessPoolExecutor(workers=2) as pool:

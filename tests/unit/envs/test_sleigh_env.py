@@ -167,8 +167,9 @@ def test_curriculum_range_reaches_through_vector_envs() -> None:
     assert 0.3 <= observations[1, 3] <= 0.4
     with pytest.raises(ParameterError, match="low <= high"):
         envs.call("set_u_target_range", 3.0, 2.0)
-    batched = gymnasium.make_vec("kutta/Sleigh-v0", num_envs=4,
-                                 vectorization_mode="vector_entry_point")  # fmt: skip
+    batched = gymnasium.make_vec(
+        "kutta/Sleigh-v0", num_envs=4, vectorization_mode="vector_entry_point"
+    )
     batched.unwrapped.u_target_range = (0.4, 0.6)
     observations, _ = batched.reset(seed=2)
     assert np.all((observations[:, 3] >= 0.4) & (observations[:, 3] <= 0.6))

@@ -12,15 +12,27 @@ from kutta.experiments.reproduce import Context
 from kutta.fileio import write_text
 from kutta.parallel import InProcessExecutor
 
-CUSTOM = Budget(name="medium", seeds=3, surrogate_iterations=6, curriculum_starts=(0, 1, 2, 3, 4),
-                evaluate_every=1, swimmer_trajectories=2, swimmer_updates=2,
-                tracking_seconds=10.0)  # fmt: skip
+CUSTOM = Budget(
+    name="medium",
+    seeds=3,
+    surrogate_iterations=6,
+    curriculum_starts=(0, 1, 2, 3, 4),
+    evaluate_every=1,
+    swimmer_trajectories=2,
+    swimmer_updates=2,
+    tracking_seconds=10.0,
+)
 
 
 def _metrics(cross_track: float) -> dict[str, float]:
-    return {"mean_cross_track": cross_track, "max_cross_track": 2 * cross_track,
-            "mean_speed_error": 0.1, "mean_speed_bias": -0.05, "fraction_completed": 0.5,
-            "duration": 10.0}  # fmt: skip
+    return {
+        "mean_cross_track": cross_track,
+        "max_cross_track": 2 * cross_track,
+        "mean_speed_error": 0.1,
+        "mean_speed_bias": -0.05,
+        "fraction_completed": 0.5,
+        "duration": 10.0,
+    }
 
 
 def _stage(out: Path, name: str, summary: dict[str, Any]) -> None:
@@ -47,8 +59,11 @@ def test_an_older_single_policy_tracking_summary_still_reads(tmp_path: Path) -> 
 
 
 def test_costs_come_from_the_runs_wall_times(tmp_path: Path) -> None:
-    summary = {"transfer-low-s0": {"iterations": 2}, "transfer-low-s1": {"iterations": 2},
-               "direct-s0": {"iterations": 2}}  # fmt: skip
+    summary = {
+        "transfer-low-s0": {"iterations": 2},
+        "transfer-low-s1": {"iterations": 2},
+        "direct-s0": {"iterations": 2},
+    }
     _stage(tmp_path, "swimmer", summary)
     for name, seconds in (("transfer-low-s0", 60.0), ("transfer-low-s1", 180.0)):
         rows = f"iteration,elapsed_seconds\n0,{seconds / 2}\n1,{seconds}\n"

@@ -46,8 +46,14 @@ def test_a_body_at_the_start_of_an_overlapping_circle_has_not_completed_it() -> 
     lap: progress is sought near the pursuer's target, so a body spinning on the first
     point has completed ~0 (the nearest-point projection alone can answer 2/3)."""
     _, circle = resolve_path("circle")
-    result = track(SleighEnv(episode_seconds=20.0), _spin, circle, SpeedSchedule.parse("0:1"),
-                   sight_horizon=10.0, max_seconds=20.0)  # fmt: skip
+    result = track(
+        SleighEnv(episode_seconds=20.0),
+        _spin,
+        circle,
+        SpeedSchedule.parse("0:1"),
+        sight_horizon=10.0,
+        max_seconds=20.0,
+    )
     assert np.max(np.hypot(*result.position.T)) < NEAR_START
     assert result.completed * circle.length < NEAR_START
 
@@ -67,9 +73,13 @@ def test_swimmer_tracks_with_the_actor_and_records_raw_outputs(tmp_path: FilePat
     actor = Actor()
     actor.initialise(np.random.default_rng(3))
     save_checkpoint(tmp_path / "best", Checkpoint({"actor": actor.numpy_state()}, {}))
-    result = track_checkpoint(tmp_path / "best", Path.line(length=50.0),
-                              SpeedSchedule.parse("0:1.0"), backend="swimmer",
-                              max_seconds=1.0)  # fmt: skip
+    result = track_checkpoint(
+        tmp_path / "best",
+        Path.line(length=50.0),
+        SpeedSchedule.parse("0:1.0"),
+        backend="swimmer",
+        max_seconds=1.0,
+    )
     assert result.t.shape == (10,)
     assert result.raw_action is not None
     assert result.raw_action.shape == (10,)

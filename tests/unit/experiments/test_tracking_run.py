@@ -46,8 +46,14 @@ def test_bad_schedules_are_refused(spec: str, message: str) -> None:
 def _track_line(heading: float):  # type: ignore[no-untyped-def]
     env = SleighEnv(params="high-speed", episode_seconds=200.0)
     path = Path.line(start=(0.0, 0.0), heading=heading, length=300.0)
-    return track(env, _sinusoidal_gait(1.2, 0.05), path, SpeedSchedule.parse("0:1.8"),
-                 sight_horizon=10.0, max_seconds=200.0)  # fmt: skip
+    return track(
+        env,
+        _sinusoidal_gait(1.2, 0.05),
+        path,
+        SpeedSchedule.parse("0:1.8"),
+        sight_horizon=10.0,
+        max_seconds=200.0,
+    )
 
 
 def test_sleigh_gait_tracks_a_line_and_reports_metrics() -> None:
@@ -72,5 +78,11 @@ def test_tracking_metrics_do_not_depend_on_the_paths_orientation() -> None:
 
 def test_episode_shorter_than_the_run_is_refused() -> None:
     with pytest.raises(ParameterError, match="shorter than max_seconds"):
-        track(SleighEnv(episode_seconds=10.0), _sinusoidal_gait(1.0, 0.1), Path.line(),
-              SpeedSchedule.parse("0:1"), 10.0, max_seconds=20.0)  # fmt: skip
+        track(
+            SleighEnv(episode_seconds=10.0),
+            _sinusoidal_gait(1.0, 0.1),
+            Path.line(),
+            SpeedSchedule.parse("0:1"),
+            10.0,
+            max_seconds=20.0,
+        )

@@ -19,8 +19,10 @@ def _actor() -> dict[str, np.ndarray]:
 
 def _episodes(count: int, kind: str, deviation: float) -> list[EpisodeSpec]:
     exploration = ExplorationSettings(kind, epsilon=0.2, deviation=deviation)
-    return [EpisodeSpec(seed=100 + i, u_target=0.5 + 0.1 * i, exploration=exploration)
-            for i in range(count)]  # fmt: skip
+    return [
+        EpisodeSpec(seed=100 + i, u_target=0.5 + 0.1 * i, exploration=exploration)
+        for i in range(count)
+    ]
 
 
 def _assert_identical(a: list[Trajectory], b: list[Trajectory]) -> None:

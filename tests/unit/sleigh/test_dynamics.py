@@ -51,8 +51,15 @@ def test_agrees_with_solve_ivp_over_20_seconds(preset: str) -> None:
     params = SleighParams.preset(preset)
     start = np.array([0.3, -0.2, 1.0, 2.0, 0.5])
     t, states, _ = simulate(params, np.sin, 20.0, dt=0.1, initial_state=start)
-    reference = solve_ivp(_reference_rhs(params, 1.0), (0.0, 20.0), start, t_eval=t,
-                          rtol=1e-11, atol=1e-12, method="DOP853")  # fmt: skip
+    reference = solve_ivp(
+        _reference_rhs(params, 1.0),
+        (0.0, 20.0),
+        start,
+        t_eval=t,
+        rtol=1e-11,
+        atol=1e-12,
+        method="DOP853",
+    )
     assert np.max(np.abs(states - reference.y.T)) < REFERENCE_TOLERANCE
 
 
@@ -85,13 +92,19 @@ def test_power_balance_holds_along_a_trajectory() -> None:
     energy = kinetic_energy(params, states[:, 0], states[:, 1])
     # Integrate the power with Simpson's rule on a finer trajectory of the same run.
     t_fine, fine, _ = simulate(params, lambda s: 1.2 * np.sin(s), 30.0, dt=0.005, substeps=1)
-    power = (1.2 * np.sin(t_fine) * fine[:, 1] - params.damping_u * fine[:, 0] ** 2
-             - params.damping_omega * fine[:, 1] ** 2)  # fmt: skip
+    power = (
+        1.2 * np.sin(t_fine) * fine[:, 1]
+        - params.damping_u * fine[:, 0] ** 2
+        - params.damping_omega * fine[:, 1] ** 2
+    )
     every = 20  # 0.1 / 0.005
     for k in range(1, len(t)):
         segment = power[(k - 1) * every : k * every + 1]
-        work = 0.005 / 3 * (segment[0] + segment[-1] + 4 * segment[1:-1:2].sum()
-                            + 2 * segment[2:-1:2].sum())  # fmt: skip
+        work = (
+            0.005
+            / 3
+            * (segment[0] + segment[-1] + 4 * segment[1:-1:2].sum() + 2 * segment[2:-1:2].sum())
+        )
         assert energy[k] - energy[k - 1] == pytest.approx(work, abs=POWER_BALANCE_TOLERANCE)
 
 

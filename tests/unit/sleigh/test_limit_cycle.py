@@ -48,8 +48,9 @@ def test_steady_mean_speeds_of_paper_notes_item_4(
 ) -> None:
     params = SleighParams.preset(preset)
     if drop_yaw_damping:
-        params = SleighParams(params.mass, params.inertia, params.constraint_distance,
-                              params.damping_u, 0.0)  # fmt: skip
+        params = SleighParams(
+            params.mass, params.inertia, params.constraint_distance, params.damping_u, 0.0
+        )
     t, states, _ = simulate(params, lambda s: amplitude * np.sin(s), 400.0, dt=0.1)
     cycle = analyse(t, states[:, 0], states[:, 1], window=100.0)
     assert cycle.mean_u == pytest.approx(expected, abs=MEAN_SPEED_TOLERANCE)

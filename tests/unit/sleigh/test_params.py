@@ -14,10 +14,19 @@ from kutta.sleigh import SleighParams, resolve_params
 def test_presets_hold_the_papers_values() -> None:
     low, high = SleighParams.preset("low-speed"), SleighParams.preset("high-speed")
     assert (low.mass, low.inertia, low.constraint_distance, low.damping_u, low.damping_omega) == (
-        0.93, 0.98, 0.068, 0.041, 0.0043,
-    )  # fmt: skip
-    assert (high.mass, high.inertia, high.constraint_distance, high.damping_u,
-            high.damping_omega) == (0.36, 0.93, 0.17, 0.026, 0.058)  # fmt: skip
+        0.93,
+        0.98,
+        0.068,
+        0.041,
+        0.0043,
+    )
+    assert (
+        high.mass,
+        high.inertia,
+        high.constraint_distance,
+        high.damping_u,
+        high.damping_omega,
+    ) == (0.36, 0.93, 0.17, 0.026, 0.058)
     assert low.effective_inertia == pytest.approx(0.98 + 0.93 * 0.068**2)
 
 
@@ -67,13 +76,16 @@ def test_toml_round_trip_and_symbol_aliases(tmp_path: Path) -> None:
     ("text", "message"),
     [
         ("[sleigh]\nmass = 1.0\n", "missing sleigh parameter"),
-        ("[sleigh]\nmass = 1\ninertia = 1\nconstraint_distance = 0.1\ndamping_u = 0\n"
-         "damping_omega = 0\nspeed = 3\n", "unknown sleigh parameter 'speed'"),
+        (
+            "[sleigh]\nmass = 1\ninertia = 1\nconstraint_distance = 0.1\ndamping_u = 0\n"
+            "damping_omega = 0\nspeed = 3\n",
+            "unknown sleigh parameter 'speed'",
+        ),
         ("mass = 1.0\n", r"expected a \[sleigh\] table"),
         ("[sleigh\n", "not a valid TOML file"),
         ("[sleigh]\nm = 1\nmass = 1\n", "given twice"),
     ],
-)  # fmt: skip
+)
 def test_malformed_files_are_refused(tmp_path: Path, text: str, message: str) -> None:
     file = tmp_path / "bad.toml"
     file.write_text(text)
