@@ -32,8 +32,9 @@ from kutta.agents.dpg import DPGSettings, Learner, update
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
 from kutta.agents.networks import Actor, Critic
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.rollout import EpisodeSpec, rollout
 from kutta.agents.trainer import add_to_buffer, train
+from kutta.envs.spec import EnvironmentSpec
 
 PAPER_SECONDS_PER_1000_UPDATES = 16.1 * 60
 PAPER_SECONDS_PER_10_TRAJECTORIES = 6.1
@@ -44,7 +45,7 @@ def _trajectories(actor: Actor, count: int, seed: int) -> list:  # type: ignore[
         EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
         for i in range(count)
     ]
-    return rollout(actor.numpy_state(), EnvironmentSpec("sleigh", {"params": "low-speed"}), specs)
+    return rollout(actor.numpy_state(), EnvironmentSpec.sleigh("low-speed"), specs)
 
 
 def bench_rollouts(actor: Actor, repeats: int) -> float:

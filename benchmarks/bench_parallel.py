@@ -24,7 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes, warm_up
+from kutta.agents.rollout import EpisodeSpec, rollout_episodes, warm_up
+from kutta.envs.spec import EnvironmentSpec
 from kutta.parallel import Executor, InProcessExecutor, ProcessPoolExecutor, make_executor
 
 SPEED_UP_BAR = 1.7
@@ -36,7 +37,7 @@ def _workload(
 ) -> tuple[dict[str, np.ndarray], EnvironmentSpec, list[EpisodeSpec]]:
     actor = Actor()
     actor.initialise(np.random.default_rng(0))
-    environment = EnvironmentSpec("swimmer", {"episode_seconds": seconds})
+    environment = EnvironmentSpec.swimmer(episode_seconds=seconds)
     noise = ExplorationSettings("gaussian", deviation=0.2)
     episodes = [
         EpisodeSpec(seed=i, u_target=0.5 + 0.25 * i, exploration=noise) for i in range(trajectories)

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from kutta.agents.exploration import ExplorationSettings
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.rollout import EpisodeSpec, rollout
+from kutta.envs.spec import EnvironmentSpec
 from kutta.fileio import load_npz
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "swimmer_newton_failure.npz"
@@ -33,6 +34,6 @@ def test_the_recorded_exploratory_episode_completes() -> None:
         u_target=float(data["u_target"]),
         exploration=ExplorationSettings("gaussian", deviation=float(data["deviation"])),
     )
-    (trajectory,) = rollout(actor, EnvironmentSpec("swimmer", {}), [spec])
+    (trajectory,) = rollout(actor, EnvironmentSpec.swimmer(), [spec])
     assert trajectory.rewards.shape == (1000,)
     assert np.all(np.isfinite(trajectory.observations))

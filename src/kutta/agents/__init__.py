@@ -12,8 +12,9 @@ from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.fitting import AdamSettings, AdamState, FittedNetwork, fit
 from kutta.agents.networks import Actor, Critic, attenuate, numpy_forward, raw_to_env_action
 from kutta.agents.pretrain import PretrainResult, PretrainSettings, pretrain
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout
 from kutta.agents.trainer import TrainResult, train
+from kutta.envs.spec import EnvironmentSpec
 
 __all__ = [
     "STAGES",

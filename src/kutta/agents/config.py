@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import os
 import tomllib
-import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +26,8 @@ from kutta.agents.curriculum import Curriculum, HeadingCurriculum
 from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.pretrain import PretrainSettings
-from kutta.agents.rollout import BACKEND_IDS, EnvironmentSpec
+from kutta.envs.spec import BACKENDS, EnvironmentSpec
+from kutta.envs.task import TaskConfig
 from kutta.errors import ParameterError
 from kutta.sleigh import DEFAULT_SUBSTEPS
 
@@ -35,6 +35,14 @@ from kutta.sleigh import DEFAULT_SUBSTEPS
 STAGES = ("pretrain", "surrogate-dpg", "surrogate-dpg-random-init", "transfer", "direct-swimmer")
 #: How a DPG run initialises its actor.
 ACTOR_INITS = ("pretrain", "random", "checkpoint")
+#: Target speeds of the paper's deterministic evaluations (Fig. 5c/5d, 6, 7, 8) [BL/s].
+EVALUATION_TARGETS = (0.8, 1.5, 2.5)
+#: Target speeds of the learning curves of deterministic rewards (Fig. 5a/5b) [BL/s].
+CURVE_TARGETS = (0.8, 2.5)
+#: Seed of the deterministic evaluation episodes (no noise: it seeds only the reset).
+EVALUATION_SEED = 12345
+#: The task's defaults (the paper's dt, episode length and tau_m).
+_TASK = TaskConfig()
 
 
 @dataclass(frozen=True)
@@ -53,16 +61,16 @@ class EnvironmentConfig:
 
     backend: str = "sleigh"
     sleigh_params: str = "low-speed"
-    dt: float = 0.1
-    episode_seconds: float = 100.0
-    torque_limit: float = 4.0
+    dt: float = _TASK.dt
+    episode_seconds: float = _TASK.episode_seconds
+    torque_limit: float = _TASK.torque_limit
     substeps: int = DEFAULT_SUBSTEPS
     swimmer: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.backend not in BACKEND_IDS:
+        if self.backend not in BACKENDS:
             raise ParameterError(
-                f"environment.backend must be one of {', '.join(BACKEND_IDS)}, got {self.backend!r}"
+                f"environment.backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}"
             )
         for name in ("dt", "episode_seconds", "torque_limit"):
             object.__setattr__(
@@ -70,18 +78,21 @@ class EnvironmentConfig:
             )
         checks.positive_int("environment.substeps", self.substeps)
 
-    def spec(self, batched: bool = True) -> EnvironmentSpec:
-        """The :class:`~kutta.agents.rollout.EnvironmentSpec` of this environment."""
-        kwargs: dict[str, Any] = {
+    def spec(self) -> EnvironmentSpec:
+        """The typed :class:`~kutta.envs.spec.EnvironmentSpec` of this environment.
+
+        The sleigh preset or parameter file is read here, once; the ``swimmer`` table's
+        keyword arguments (``params``, ``foil``, ``panels``, ``substeps``, task settings)
+        take precedence over the shared task settings.
+        """
+        task = {
             "dt": self.dt,
             "episode_seconds": self.episode_seconds,
             "torque_limit": self.torque_limit,
         }
         if self.backend == "sleigh":
-            kwargs.update(params=self.sleigh_params, substeps=self.substeps)
-        else:
-            kwargs.update(self.swimmer)
-        return EnvironmentSpec(self.backend, kwargs, batched)
+            return EnvironmentSpec.sleigh(self.sleigh_params, self.substeps, **task)
+        return EnvironmentSpec.swimmer(**{**task, **self.swimmer})
 
 
 @dataclass(frozen=True)
@@ -141,7 +152,7 @@ class TrainConfig:
     checkpoint_every: int = 50
     keep_checkpoints: int = 2
     evaluate_every: int = 10
-    evaluation_targets: tuple[float, ...] = (0.8, 2.5)
+    evaluation_targets: tuple[float, ...] = CURVE_TARGETS
     tensorboard: bool = True
     progress_bar: bool = True
     environment: EnvironmentConfig = field(default_factory=EnvironmentConfig)
@@ -275,8 +286,6 @@ def _coerce(name: str, hint: Any, value: Any) -> Any:
         return value
     if hint in expected:
         raise ParameterError(f"{name} must be {expected[hint]}, got {value!r}")
-    if isinstance(hint, types.UnionType | type(None)):
-        return value
     return value
 
 

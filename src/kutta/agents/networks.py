@@ -27,6 +27,7 @@ import torch
 from torch import nn
 
 from kutta import checks
+from kutta.envs.task import DEFAULT_TASK
 from kutta.errors import ParameterError
 
 #: Size of the state ``(u, omega, theta_e, u_t)``.
@@ -37,7 +38,7 @@ ACTION_SIZE = 1
 HIDDEN_LAYERS = 5
 HIDDEN_WIDTH = 40
 #: ``tau_m``, the torque bound of the attenuation (paper: 4).
-TORQUE_LIMIT = 4.0
+TORQUE_LIMIT = DEFAULT_TASK.torque_limit
 
 StateDict = dict[str, np.ndarray]
 

@@ -15,15 +15,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import gymnasium
 import numpy as np
 
 from kutta import checks
 from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
 from kutta.agents.networks import torque_to_raw
-from kutta.agents.rollout import BACKEND_IDS, EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.rollout import EpisodeSpec, rollout
+from kutta.analysis import LimitCycle, analyse
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
-from kutta.sleigh import LimitCycle, analyse
 
 
 @dataclass(frozen=True)
@@ -109,18 +109,17 @@ def run_law(
     environment: EnvironmentSpec, settings: PretrainSettings, seconds: float
 ) -> LawTrajectory:
     """Run the law from rest for ``seconds`` [s], the torque held over each control step."""
-    kwargs = {**dict(environment.kwargs), "episode_seconds": seconds}
-    env = gymnasium.make(BACKEND_IDS[environment.backend], **kwargs)
+    env = environment.with_seconds(seconds).make_vector_env(1)
     observation, info = env.reset(seed=0, options={"u_target": settings.u_target})
-    dt = float(kwargs.get("dt", 0.1))
+    dt = environment.dt
     steps = round(seconds / dt)
     observations = np.zeros((steps + 1, 4), dtype=np.float32)
     torques = np.zeros(steps)
-    observations[0] = observation
+    observations[0] = observation[0]
     for k in range(steps):
-        torques[k] = law_torque(k * dt, float(info["theta_error"]), settings)
-        observation, _, _, _, info = env.step(np.array([torques[k] / environment.torque_limit]))
-        observations[k + 1] = observation
+        torques[k] = law_torque(k * dt, float(info["theta_error"][0]), settings)
+        observation, _, _, _, info = env.step(np.array([[torques[k] / environment.torque_limit]]))
+        observations[k + 1] = observation[0]
     env.close()
     return LawTrajectory(observations, torques, np.arange(steps + 1) * dt)
 
@@ -148,11 +147,10 @@ def pretrain(
     targets = torque_to_raw(data.torques, environment.torque_limit)[:, None]
     order = epoch_orders(rng, len(states), settings.epochs)
     loss = fit(actor, states, targets, order, settings.batch_size)
-    dt = float(environment.kwargs.get("dt", 0.1))
+    dt = environment.dt
     seconds, window = settings.evaluation_seconds, settings.evaluation_window
     law = run_law(environment, settings, seconds)
-    kwargs = {**dict(environment.kwargs), "episode_seconds": seconds}
-    closed_loop = EnvironmentSpec(environment.backend, kwargs)
+    closed_loop = environment.with_seconds(seconds)
     spec = EpisodeSpec(seed=0, u_target=settings.u_target)
     (trajectory,) = rollout(actor.network.numpy_state(), closed_loop, [spec])
     return PretrainResult(

@@ -2,14 +2,14 @@
 
 The function :func:`rollout` is pure in the sense a process pool needs: it takes the
 actor as a state dict of numpy arrays (not a live module), the environment as a
-picklable :class:`EnvironmentSpec`, and a list of :class:`EpisodeSpec`, and returns one
-:class:`Trajectory` per spec, in order. Exploration noise comes from a generator seeded
-from each spec (:func:`kutta.agents.exploration.draw_noise`), so a trajectory does not
-depend on which other episodes run beside it.
+picklable :class:`~kutta.envs.spec.EnvironmentSpec`, and a list of :class:`EpisodeSpec`,
+and returns one :class:`Trajectory` per spec, in order. Exploration noise comes from a
+generator seeded from each spec (:func:`kutta.agents.exploration.draw_noise`), so a
+trajectory does not depend on which other episodes run beside it.
 
-Sleigh episodes run together through one :class:`~kutta.envs.SleighVectorEnv` (one
-batched kernel call per step); other backends (``kutta/Swimmer-v0``) run one
-``gymnasium.make`` environment per episode, the same task code.
+Every episode runs through the one loop of :func:`rollout`: the episodes of a call step
+together in one vector environment of the spec (for the sleigh, one batched kernel call
+per step; for the swimmer, one body per call).
 
 :func:`rollout_episodes` is the rollout layer everything else calls: it cuts the
 episodes into chunks whose size does not depend on the executor or its worker count
@@ -28,60 +28,18 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import Any
 
-import gymnasium
 import numpy as np
 
 from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
 from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
-from kutta.envs.swimming_env import SwimmingEnv
-from kutta.envs.vector import SleighVectorEnv
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.parallel.executors import Executor, InProcessExecutor
 
-#: Backend names and their Gymnasium ids.
-BACKEND_IDS = {"sleigh": "kutta/Sleigh-v0", "swimmer": "kutta/Swimmer-v0"}
 #: Per-step info entries a trajectory keeps, each a (T + 1,) float64 array.
 KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error")
-
-
-@dataclass(frozen=True)
-class EnvironmentSpec:
-    """How to build the environment: a backend name and the environment's keyword arguments.
-
-    Attributes:
-        backend: ``"sleigh"`` or ``"swimmer"``.
-        kwargs: keyword arguments of the environment (``params``, ``dt``,
-            ``episode_seconds``, ``torque_limit``, ...).
-        batched: run sleigh episodes in one vector env (``False`` forces the per-episode
-            path that other backends use; the results agree).
-    """
-
-    backend: str = "sleigh"
-    kwargs: Mapping[str, Any] = field(default_factory=dict)
-    batched: bool = True
-
-    def __post_init__(self) -> None:
-        if self.backend not in BACKEND_IDS:
-            raise ParameterError(
-                f"backend must be one of {', '.join(BACKEND_IDS)}, got {self.backend!r}"
-            )
-
-    @property
-    def torque_limit(self) -> float:
-        """``tau_m`` of the environment (4 unless its kwargs say otherwise)."""
-        return float(self.kwargs.get("torque_limit", 4.0))
-
-    @property
-    def dt(self) -> float:
-        """Control interval [s] (0.1 unless its kwargs say otherwise)."""
-        return float(self.kwargs.get("dt", 0.1))
-
-    @property
-    def steps(self) -> int:
-        """Control steps per episode."""
-        return round(float(self.kwargs.get("episode_seconds", 100.0)) / self.dt)
 
 
 @dataclass(frozen=True)
@@ -193,12 +151,32 @@ class Trajectory:
 def rollout(
     actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
 ) -> list[Trajectory]:
-    """Run ``episodes`` with the actor in the loop and return their trajectories in order."""
+    """Run ``episodes`` with the actor in the loop, in lock step; their trajectories in order."""
     if not episodes:
         return []
-    if environment.backend == "sleigh" and environment.batched:
-        return _rollout_sleigh_batch(actor, environment, episodes)
-    return [_rollout_single(actor, environment, spec) for spec in episodes]
+    batch, steps, limit = len(episodes), environment.steps, environment.torque_limit
+    env = environment.make_vector_env(batch)
+    layers = flatten(actor)
+    targets = heading_targets(episodes, environment)
+    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes, targets))
+    noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
+    replace = np.stack([n.replace for n in noises], axis=1)
+    replacement = np.stack([n.replacement for n in noises], axis=1)
+    additive = np.stack([n.additive for n in noises], axis=1)
+    recorder = _Recorder(batch, steps, observation, info)
+    for t in range(steps):
+        greedy = numpy_forward(layers, observation.astype(np.float64))[:, 0]
+        raw = explore(greedy, replace[t], replacement[t], additive[t])
+        observation, reward, terminated, truncated, info = env.step(
+            raw_to_env_action(raw, limit)[:, None]
+        )
+        if targets is not None:  # the next step's target: s' is what the next action sees
+            observation = env.set_targets(theta_target=targets[t + 1])
+        recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
+        recorder.terminated[t], recorder.truncated[t] = terminated, truncated
+        recorder.record(t + 1, observation, info)
+    env.close()
+    return recorder.trajectories()
 
 
 def heading_targets(
@@ -269,66 +247,6 @@ class _Recorder:
         ]
 
 
-def _rollout_sleigh_batch(
-    actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
-) -> list[Trajectory]:
-    batch, steps, limit = len(episodes), environment.steps, environment.torque_limit
-    env = SleighVectorEnv(batch, **dict(environment.kwargs))
-    layers = flatten(actor)
-    targets = heading_targets(episodes, environment)
-    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes, targets))
-    noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
-    replace = np.stack([n.replace for n in noises], axis=1)
-    replacement = np.stack([n.replacement for n in noises], axis=1)
-    additive = np.stack([n.additive for n in noises], axis=1)
-    recorder = _Recorder(batch, steps, observation, info)
-    for t in range(steps):
-        greedy = numpy_forward(layers, observation.astype(np.float64))[:, 0]
-        raw = explore(greedy, replace[t], replacement[t], additive[t])
-        observation, reward, terminated, truncated, info = env.step(
-            raw_to_env_action(raw, limit)[:, None]
-        )
-        if targets is not None:  # the next step's target: s' is what the next action sees
-            observation = env.set_targets(theta_target=targets[t + 1])
-        recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
-        recorder.terminated[t], recorder.truncated[t] = terminated, truncated
-        recorder.record(t + 1, observation, info)
-    env.close()
-    return recorder.trajectories()
-
-
-def _rollout_single(
-    actor: StateDict, environment: EnvironmentSpec, spec: EpisodeSpec
-) -> Trajectory:
-    steps, limit = environment.steps, environment.torque_limit
-    env = gymnasium.make(BACKEND_IDS[environment.backend], **dict(environment.kwargs))
-    layers = flatten(actor)
-    targets = heading_targets([spec], environment)
-    options = {key: value[0] for key, value in _reset_options([spec], targets).items()}
-    observation, info = env.reset(seed=spec.seed, options=options)
-    noise = draw_noise(spec.exploration, spec.seed, steps)
-    recorder = _Recorder(1, steps, observation[None], info)
-    for t in range(steps):
-        greedy = numpy_forward(layers, observation[None].astype(np.float64))[:, 0]
-        raw = explore(
-            greedy,
-            noise.replace[t : t + 1],
-            noise.replacement[t : t + 1],
-            noise.additive[t : t + 1],
-        )
-        observation, reward, terminated, truncated, info = env.step(raw_to_env_action(raw, limit))
-        if targets is not None:
-            task = cast(SwimmingEnv, env.unwrapped)
-            observation = task.set_targets(theta_target=float(targets[t + 1, 0]))
-        recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]
-        recorder.terminated[t], recorder.truncated[t] = terminated, truncated
-        recorder.record(t + 1, observation[None], info)
-        if (terminated or truncated) and t + 1 < steps:
-            raise ParameterError(f"episode ended after {t + 1} of {steps} steps")
-    env.close()
-    return recorder.trajectories()[0]
-
-
 #: Sleigh episodes per chunk: one batched vector environment of this many sleighs.
 SLEIGH_CHUNK = 10
 
@@ -348,8 +266,8 @@ def run_job(job: RolloutJob) -> list[Trajectory]:
 
 
 def chunk_size(environment: EnvironmentSpec) -> int:
-    """Episodes per chunk for this environment."""
-    return SLEIGH_CHUNK if environment.backend == "sleigh" and environment.batched else 1
+    """Episodes per chunk for this environment: :data:`SLEIGH_CHUNK` sleighs, one swimmer."""
+    return SLEIGH_CHUNK if environment.backend == "sleigh" else 1
 
 
 def rollout_episodes(
@@ -385,9 +303,5 @@ def warm_up() -> None:
     from kutta.agents.networks import Actor
 
     actor = Actor().numpy_state()
-    for backend in BACKEND_IDS:
-        rollout(
-            actor,
-            EnvironmentSpec(backend, {"episode_seconds": 0.2}),
-            [EpisodeSpec(seed=0, u_target=1.0)],
-        )
+    for environment in (EnvironmentSpec.sleigh(), EnvironmentSpec.swimmer()):
+        rollout(actor, environment.with_seconds(0.2), [EpisodeSpec(seed=0, u_target=1.0)])

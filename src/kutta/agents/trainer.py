@@ -42,9 +42,8 @@ from kutta.agents.checkpoint import (
     save_checkpoint,
     torch_rng_state,
 )
-from kutta.agents.config import TrainConfig, config_to_toml, load_config
+from kutta.agents.config import EVALUATION_SEED, TrainConfig, config_to_toml, load_config
 from kutta.agents.dpg import Learner, update
-from kutta.agents.evaluation import EVALUATION_SEED
 from kutta.agents.networks import Actor, Critic
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
@@ -148,6 +147,7 @@ class _Run:
     def __init__(self, config: TrainConfig, run_dir: Path, executor: Executor | None) -> None:
         self.config, self.run_dir = config, run_dir
         self.executor = executor  # not part of a checkpoint: results do not depend on it
+        self.environment = config.environment.spec()  # built once, passed to every rollout
         seeds = np.random.SeedSequence(config.seed).spawn(3)
         init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
         self.rng = np.random.default_rng(seeds[2])
@@ -268,7 +268,7 @@ def _iteration(run: _Run) -> dict[str, Any]:
         "actor": run.learner.actor.network.numpy_state(),
         "critic": run.learner.critic.network.numpy_state(),
     }  # the policy of this epoch
-    trajectories = rollout_episodes(acting["actor"], config.environment.spec(), specs, run.executor)
+    trajectories = rollout_episodes(acting["actor"], run.environment, specs, run.executor)
     add_to_buffer(run.buffer, trajectories)
     results = [
         update(run.learner, run.buffer, run.rng, config.dpg, alpha)
@@ -292,7 +292,7 @@ def _iteration(run: _Run) -> dict[str, Any]:
         ]
         done = rollout_episodes(
             run.learner.actor.network.numpy_state(),
-            config.environment.spec(),
+            run.environment,
             evaluation,
             run.executor,
         )

@@ -7,13 +7,11 @@ import time
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError, SimulationError
-from kutta.fileio import save_npz, write_json
 
 
 @app.command()
@@ -68,103 +66,34 @@ def swim(
     window: Annotated[float, typer.Option(help="Limit-cycle window at the end [s].")] = 40.0,
     json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
-    """Swim from rest under tau = A sin t; write trajectory and wake (npz) and Fig. 2b."""
-    from kutta.panel.swimmer import SwimmerParams, default_geometry, simulate_forced
-    from kutta.sleigh.limit_cycle import analyse
+    """Swim from rest under tau = A sin t; write trajectory (npz, csv), wake, Fig. 2b, summary."""
+    from kutta.experiments.forced import Forcing, run_swimmer
+    from kutta.panel.swimmer import FOILS
 
-    amplitude = checks.finite("--amplitude", amplitude)
     duration = checks.positive("--duration", duration)
-    dt = checks.positive("--dt", dt)
     window = checks.positive("--window", window)
     if window > duration:
         raise ParameterError(f"--window must be <= --duration ({duration}), got {window}")
-    snapshots = checks.positive_int("--snapshots", snapshots)
-    geometry = default_geometry(foil, checks.positive_int("--panels", panels))
-    params = SwimmerParams()
-    steps = round(duration / dt)
-    started = time.perf_counter()
-    run = simulate_forced(
-        params,
-        amplitude,
+    if foil not in FOILS:
+        raise ParameterError(f"--foil must be one of {', '.join(FOILS)}, got {foil!r}")
+    forcing = Forcing(
+        checks.finite("--amplitude", amplitude),
+        1.0,
         duration,
-        dt,
+        checks.positive("--dt", dt),
         substeps,
-        geometry,
-        snapshot_every=max(1, steps // snapshots),
-        progress=not json,
+        window,
     )
-    wall = time.perf_counter() - started
-    cycle = analyse(run.t, run.u, run.omega, window)
-    save_npz(
-        out / "trajectory.npz",
-        t=run.t,
-        x=run.x,
-        y=run.y,
-        theta=run.theta,
-        u=run.u,
-        v=run.v,
-        omega=run.omega,
-        tau=run.tau,
-        forces=run.force,
-        moment=run.moment,
-        bound_circulation=run.bound_circulation,
-    )
-    save_npz(
-        out / "wake.npz",
-        times=run.snapshot_times,
-        sizes=run.snapshot_sizes,
-        positions=run.snapshot_positions,
-        circulations=run.snapshot_circulations,
-        final_positions=run.wake_positions,
-        final_circulations=run.wake_circulations,
-    )
-    from kutta.plotting.common import save_png
-    from kutta.plotting.swimmer import swimmer_figure
-
-    start = int(np.searchsorted(run.t, run.t[-1] - window))
-    figure = swimmer_figure(
-        run.x,
-        run.y,
-        run.u,
-        run.omega,
-        run.wake_positions,
-        run.wake_circulations,
-        window_start=start,
-    )
-    figure.suptitle(f"Free swimmer ({foil}, {panels} panels), tau = {amplitude:g} sin t")
-    save_png(figure, out / "swimmer.png")
-    summary = {
-        **cycle.as_dict(),
-        "amplitude": amplitude,
-        "steps": run.steps,
-        "dt": dt,
-        "substeps": substeps,
-        "panels": panels,
-        "foil": foil,
-        "wall_seconds": wall,
-        "newton_iterations_per_step": run.iterations / max(run.steps * substeps, 1),
-        "wake_vortices": int(run.wake_circulations.size),
-        "params": {
-            k: getattr(params, k)
-            for k in (
-                "mass",
-                "inertia",
-                "damping_u",
-                "damping_v",
-                "damping_omega",
-                "density",
-                "core_radius",
-            )
-        },
-    }
-    write_json(out / "summary.json", summary)
+    panels = checks.positive_int("--panels", panels)
+    snapshots = checks.positive_int("--snapshots", snapshots)
+    summary, cycle, run = run_swimmer(out, forcing, foil, panels, snapshots, progress=not json)
     if json:
         print_json(summary)
     else:
         typer.echo(
             f"mean u {cycle.mean_u:.4f} BL/s, u amplitude {cycle.u_amplitude:.4f}, "
             f"omega amplitude {cycle.omega_amplitude:.4f} rad/s, period "
-            f"{cycle.period:.3f} s ({run.steps} steps, {wall:.2f} s)"
+            f"{cycle.period:.3f} s ({run.steps} steps, {run.wall_seconds:.2f} s)"
         )
     if not math.isfinite(cycle.mean_u):
         raise SimulationError("the trajectory's mean speed is not finite")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import csv
+import dataclasses
 from pathlib import Path
 from typing import Annotated
 
@@ -58,14 +58,13 @@ def train(
     from kutta.agents.config import load_config
     from kutta.agents.trainer import train as run_training
 
-    overrides = list(set_ or [])
-    if seed is not None:
-        overrides.append(f"seed={seed}")
-    if not progress:
-        overrides.append("progress_bar=false")
     if resume and config is None and (out / "config.toml").is_file():
         config = out / "config.toml"
-    resolved = load_config(stage, config, overrides)
+    resolved = load_config(stage, config, list(set_ or []))
+    if seed is not None:
+        resolved = dataclasses.replace(resolved, seed=seed)
+    if not progress:
+        resolved = dataclasses.replace(resolved, progress_bar=False)
     with open_executor(executor, workers, address) as runner:
         result = run_training(resolved, out, resume=resume, executor=runner)
     print_json(
@@ -99,9 +98,10 @@ def evaluate(
     address: AddressOption = None,
 ) -> None:
     """Run the deterministic policy from rest; write Fig. 5c/5d, 6, 7 style plots and metrics."""
-    from kutta.agents.evaluation import evaluate_policy, write_evaluation
+    from kutta.agents.config import EVALUATION_TARGETS
+    from kutta.experiments.evaluation import evaluate_policy, write_evaluation
 
-    targets = u_target if u_target else [0.8, 1.5, 2.5]
+    targets = u_target if u_target else list(EVALUATION_TARGETS)
     seconds = checks.positive("--seconds", seconds)
     if not 0.0 <= transient < seconds:
         raise ParameterError(f"--transient must lie in [0, {seconds}), got {transient!r}")
@@ -128,21 +128,10 @@ def plot_runs(
     column: Annotated[str, typer.Option(help="metrics.csv column to plot.")] = "episode_reward",
 ) -> None:
     """Plot one metrics column of several runs against iteration (Fig. 5a/5b style)."""
+    from kutta.experiments.training_jobs import read_metrics
     from kutta.plotting.common import save_png
     from kutta.plotting.learning import learning_curves
 
-    curves: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    for run in runs:
-        path = run / "metrics.csv"
-        if not path.is_file():
-            raise ParameterError(f"{path} does not exist")
-        with path.open(encoding="utf-8") as handle:
-            rows = [r for r in csv.DictReader(handle) if r.get(column)]
-        if rows and column not in rows[0]:
-            raise ParameterError(f"{path} has no column {column!r}")
-        curves[run.name] = (
-            np.array([int(r["iteration"]) for r in rows]),
-            np.array([float(r[column]) for r in rows]),
-        )
+    curves = {run.name: read_metrics(run, column) for run in runs}
     save_png(learning_curves(curves, ylabel=column), out)
     print_json({"figure": str(out), "runs": [str(r) for r in runs]})

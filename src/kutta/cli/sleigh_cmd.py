@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import math
-import time
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
-import tomli_w
 import typer
 
-from kutta import __version__, checks
+from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError
-from kutta.fileio import save_npz, write_json, write_text
-from kutta.sleigh import DEFAULT_SUBSTEPS, STATE_FIELDS, SleighParams, analyse, simulate
+from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams
 
 
 @app.command()
@@ -43,70 +38,23 @@ def sleigh(
     json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """Simulate tau = A sin(f t) from rest; write trajectory (npz, csv), Fig. 2a and summary."""
+    from kutta.experiments.forced import Forcing, run_sleigh
+
     parameters = SleighParams.from_toml(params) if params else SleighParams.preset(preset)
-    amplitude = checks.finite("--amplitude", amplitude)
-    frequency = checks.positive("--frequency", frequency)
     duration = checks.positive("--duration", duration)
-    dt = checks.positive("--dt", dt)
-    substeps = checks.positive_int("--substeps", substeps)
     window = duration / 2.0 if window is None else checks.positive("--window", window)
     if window > duration:
         raise ParameterError(f"--window must be <= --duration ({duration}), got {window}")
-
-    started = time.perf_counter()
-    t, states, torques = simulate(
-        parameters,
-        lambda times: amplitude * np.sin(frequency * times),
+    forcing = Forcing(
+        checks.finite("--amplitude", amplitude),
+        checks.positive("--frequency", frequency),
         duration,
-        dt,
-        substeps,
-        hold=hold,
+        checks.positive("--dt", dt),
+        checks.positive_int("--substeps", substeps),
+        window,
     )
-    wall = time.perf_counter() - started
-    cycle = analyse(t, states[:, 0], states[:, 1], window)
-
-    from kutta.plotting.common import save_png
-    from kutta.plotting.sleigh import serpentine_and_limit_cycle
-
-    figure = serpentine_and_limit_cycle(
-        t,
-        states,
-        cycle,
-        2.0 * math.pi / frequency,
-        title=f"Chaplygin sleigh ({params or preset}), tau = {amplitude:g} sin({frequency:g} t)",
-    )
-    summary = {
-        **cycle.as_dict(),
-        "amplitude": amplitude,
-        "frequency": frequency,
-        "steps": len(torques),
-        "wall_seconds": wall,
-        "params": parameters.as_dict(),
-    }
-    config = {
-        "command": "sleigh",
-        "kutta_version": __version__,
-        "preset": preset if params is None else "",
-        "params_file": str(params) if params else "",
-        "sleigh": parameters.as_dict(),
-        "forcing": {"amplitude": amplitude, "frequency": frequency, "hold": hold},
-        "integration": {"duration": duration, "dt": dt, "substeps": substeps, "window": window},
-    }
-    torque_column = np.append(torques, np.nan)  # no torque acts after the last sample
-    save_npz(
-        out / "trajectory.npz",
-        t=t,
-        states=states,
-        torque=torques,
-        state_fields=np.array(STATE_FIELDS),
-    )
-    header = ",".join(["t", *STATE_FIELDS, "torque"])
-    rows = np.column_stack([t, states, torque_column])
-    lines = [header] + [",".join(f"{v:.10g}" for v in row) for row in rows]
-    write_text(out / "trajectory.csv", "\n".join(lines) + "\n")
-    write_text(out / "config.toml", tomli_w.dumps(config))
-    write_json(out / "summary.json", summary)
-    save_png(figure, out / "fig2a.png")
+    source = (preset, "") if params is None else ("", str(params))
+    summary, cycle = run_sleigh(out, parameters, forcing, hold, source)
     if json:
         print_json(summary)
     else:

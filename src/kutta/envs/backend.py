@@ -11,6 +11,7 @@ from typing import Protocol
 import numpy as np
 
 from kutta import checks
+from kutta.frames import to_world
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, advance
 from kutta.sleigh.dynamics import STATE_SIZE
 
@@ -89,9 +90,7 @@ class SleighBackend:
 
     def outline(self, index: int) -> np.ndarray:
         _, _, x, y, theta = self._state[index]
-        c, s = np.cos(theta), np.sin(theta)
-        rotation = np.array([[c, -s], [s, c]])
-        return np.asarray(self._outline @ rotation.T + np.array([x, y]))
+        return to_world(self._outline, np.array([x, y]), float(theta))
 
     def wake(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         return None

@@ -6,7 +6,7 @@ import os
 
 from kutta.envs.backend import SleighBackend
 from kutta.envs.swimming_env import SwimmingEnv
-from kutta.envs.task import TaskConfig
+from kutta.envs.task import DEFAULT_TASK, TaskConfig
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
 
@@ -50,10 +50,10 @@ class SleighEnv(SwimmingEnv):
     def __init__(
         self,
         params: SleighParams | str | os.PathLike[str] = "low-speed",
-        u_target_range: tuple[float, float] = (1.0, 1.0),
-        dt: float = 0.1,
-        episode_seconds: float = 100.0,
-        torque_limit: float = 4.0,
+        u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
+        dt: float = DEFAULT_TASK.dt,
+        episode_seconds: float = DEFAULT_TASK.episode_seconds,
+        torque_limit: float = DEFAULT_TASK.torque_limit,
         substeps: int = DEFAULT_SUBSTEPS,
         render_mode: str | None = None,
     ) -> None:

@@ -8,14 +8,13 @@ and the wake are not observed: the paper's partial observability.
 from __future__ import annotations
 
 import os
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
-from kutta.envs.task import TaskConfig
+from kutta.envs.task import DEFAULT_TASK, TaskConfig
 from kutta.errors import ParameterError
 from kutta.panel.swimmer import FOILS, Swimmer, SwimmerParams, default_geometry
 
@@ -26,23 +25,11 @@ def resolve_swimmer_params(params: SwimmerParams | str | os.PathLike[str] | None
         return SwimmerParams()
     if isinstance(params, SwimmerParams):
         return params
-    file = Path(params)
-    if file.suffix != ".toml":
+    if Path(params).suffix != ".toml":
         raise ParameterError(
             f"swimmer params must be a SwimmerParams, None or a .toml file, got {params!r}"
         )
-    try:
-        table = tomllib.loads(file.read_text(encoding="utf-8")).get("swimmer")
-    except FileNotFoundError:
-        raise ParameterError(f"swimmer parameter file {file} does not exist") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
-    if not isinstance(table, dict):
-        raise ParameterError(f"{file}: expected a [swimmer] table of SwimmerParams fields")
-    try:
-        return SwimmerParams(**table)
-    except TypeError as error:
-        raise ParameterError(f"{file}: {error}") from None
+    return SwimmerParams.from_toml(params)
 
 
 class SwimmerBackend:
@@ -123,10 +110,10 @@ class SwimmerEnv(SwimmingEnv):
         foil: str = "naca0018",
         panels: int = 100,
         substeps: int = 1,
-        u_target_range: tuple[float, float] = (1.0, 1.0),
-        dt: float = 0.1,
-        episode_seconds: float = 100.0,
-        torque_limit: float = 4.0,
+        u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
+        dt: float = DEFAULT_TASK.dt,
+        episode_seconds: float = DEFAULT_TASK.episode_seconds,
+        torque_limit: float = DEFAULT_TASK.torque_limit,
         render_mode: str | None = None,
     ) -> None:
         config = TaskConfig(

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kutta import checks
-from kutta.angles import wrap_angle
 from kutta.errors import ParameterError, SimulationError
+from kutta.frames import wrap_angle
 
 #: Bound on |u| in the observation space [BL/s].
 SPEED_BOUND = 100.0
@@ -117,6 +117,10 @@ def validate_target_speed(value: object) -> float:
     if not 0.0 <= speed <= TARGET_SPEED_MAX:
         raise ParameterError(f"u_target must lie within [0, {TARGET_SPEED_MAX}], got {speed!r}")
     return speed
+
+
+#: The task's defaults: the paper's dt, episode length, tau_m and reward weights.
+DEFAULT_TASK = TaskConfig()
 
 
 def tracking_reward(

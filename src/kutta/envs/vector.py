@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from kutta.envs.backend import Backend, SleighBackend
 from kutta.envs.runner import RunnerAccess, TaskRunner
-from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
+from kutta.envs.task import DEFAULT_TASK, OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
 
@@ -85,10 +85,10 @@ class SleighVectorEnv(SwimmingVectorEnv):
         self,
         num_envs: int,
         params: SleighParams | str | os.PathLike[str] = "low-speed",
-        u_target_range: tuple[float, float] = (1.0, 1.0),
-        dt: float = 0.1,
-        episode_seconds: float = 100.0,
-        torque_limit: float = 4.0,
+        u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
+        dt: float = DEFAULT_TASK.dt,
+        episode_seconds: float = DEFAULT_TASK.episode_seconds,
+        torque_limit: float = DEFAULT_TASK.torque_limit,
         substeps: int = DEFAULT_SUBSTEPS,
     ) -> None:
         config = TaskConfig(

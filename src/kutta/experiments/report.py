@@ -11,14 +11,14 @@ import json
 import statistics
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from kutta._version import __version__
+from kutta.agents.config import CURVE_TARGETS, EVALUATION_TARGETS
+from kutta.experiments import runs
+from kutta.experiments.context import Context
 from kutta.experiments.training_jobs import read_metrics
 from kutta.fileio import write_text
-
-if TYPE_CHECKING:
-    from kutta.experiments.reproduce import Context
 
 #: The paper's values the report compares against (Rodwell & Tallapragada 2023).
 PAPER = {
@@ -59,8 +59,12 @@ def _fmt(value: Any, digits: int = 3) -> str:
     return str(value)
 
 
-def _median_metric(evaluations: dict[str, Any], prefix: str, index: int, key: str) -> str:
-    values = [runs[index][key] for name, runs in evaluations.items() if name.startswith(prefix)]
+def _median_metric(evaluations: dict[str, Any], family: str, index: int, key: str) -> str:
+    values = [
+        metrics[index][key]
+        for name, metrics in evaluations.items()
+        if runs.family_of(name) == family
+    ]
     values = [v for v in values if v is not None]
     return _spread(values) if values else "-"
 
@@ -81,10 +85,11 @@ def _identification_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
 def _learning_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     rows = []
     for init, label in (("pretrain", "pre-trained"), ("random", "random init")):
-        curve = summary["curves"][f"{init}, u_t = 0.8"]
+        target = CURVE_TARGETS[0]
+        curve = summary["curves"][f"{init}, u_t = {target}"]
         rows.append(
             (
-                f"epoch reward at u_t = 0.8, {label}",
+                f"epoch reward at u_t = {target}, {label}",
                 f"{_spread(curve['final'], spec='.0f')}; within 10 % of it from iteration "
                 f"{curve['first_within_10_percent']}",
             )
@@ -120,12 +125,12 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
         evaluations = found["fig678"]["summary"]["evaluations"]
         per_step = "reward_per_step"
         kutta["reward per step on the swimmer, curriculum"] = ", ".join(
-            f"u_t = {u}: {_median_metric(evaluations, 'transfer-low', i, per_step)}"
-            for i, u in enumerate((0.8, 1.5, 2.5))
+            f"u_t = {u}: {_median_metric(evaluations, runs.transfer_family('low'), i, per_step)}"
+            for i, u in enumerate(EVALUATION_TARGETS)
         )
         kutta["reward per step on the swimmer, direct RL"] = ", ".join(
-            f"u_t = {u}: {_median_metric(evaluations, 'direct', i, per_step)}"
-            for i, u in enumerate((0.8, 1.5, 2.5))
+            f"u_t = {u}: {_median_metric(evaluations, runs.DIRECT, i, per_step)}"
+            for i, u in enumerate(EVALUATION_TARGETS)
         )
     for key, paper in PAPER.items():
         lines.append(f"| {key} | {paper} | {kutta.get(key, 'not run yet')} |")
@@ -174,22 +179,26 @@ def _spread(values: Sequence[float], unit: str = "", spec: str = ".3g") -> str:
 
 def _run_costs(out: Path, found: dict[str, dict[str, Any]]) -> dict[str, str]:
     """The run's own wall times beside the paper's costs, where it has the same unit of work."""
+    low_surrogate = {runs.surrogate_family("low", init) for init in ("pretrain", "random")}
+    transfers = {runs.transfer_family(fit) for fit in runs.FITS}
     costs: dict[str, str] = {}
-    for stage, prefix, key, unit in (
-        ("surrogate", "low-", "surrogate DPG run (3000 iterations, 30000 updates)", "iterations"),
-        ("swimmer", "transfer-", "fluid stage (150 trajectories, 7500 updates)", "trajectories"),
+    surrogate_key = "surrogate DPG run (3000 iterations, 30000 updates)"
+    swimmer_key = "fluid stage (150 trajectories, 7500 updates)"
+    for stage, families, key, unit in (
+        (runs.SURROGATE_STAGE, low_surrogate, surrogate_key, "iterations"),
+        (runs.SWIMMER_STAGE, transfers, swimmer_key, "trajectories"),
     ):
         if stage not in found:
             continue
-        runs = [
+        done = [
             (name, record)
             for name, record in found[stage]["summary"].items()
-            if name.startswith(prefix)
+            if runs.family_of(name) in families
         ]
-        minutes = [t / 60 for t in (_elapsed(out / stage / name) for name, _ in runs) if t]
+        minutes = [t / 60 for t in (_elapsed(out / stage / name) for name, _ in done) if t]
         if not minutes:
             continue
-        sizes = sorted({record["iterations"] for _, record in runs if "iterations" in record})
+        sizes = sorted({record["iterations"] for _, record in done if "iterations" in record})
         costs[key] = (
             f"{_spread(minutes, ' min')} per run ({unit}: {', '.join(map(str, sizes))}; "
             "runs side by side on the executor's workers)"

@@ -23,38 +23,19 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from kutta._version import __version__
 from kutta.experiments.budgets import Budget
+from kutta.experiments.context import Context
+from kutta.experiments.report import write_report
+from kutta.experiments.stages import STAGES as STAGE_FUNCTIONS
 from kutta.fileio import write_json
 from kutta.parallel.executors import Executor, InProcessExecutor
 
 #: Stage names in the order they run.
-STAGES = ("fig2", "fig3", "surrogate", "fig5", "swimmer", "fig678", "fig9")
-
-
-@dataclass
-class Context:
-    """What every stage gets: the output directory, the budget, the executor, a logger."""
-
-    out: Path
-    budget: Budget
-    executor: Executor
-    log: Callable[[str], None]
-
-    def directory(self, stage: str) -> Path:
-        """``OUT/<stage>``, created."""
-        path = self.out / stage
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-
-    def summary(self, stage: str) -> dict[str, Any]:
-        """The summary a finished stage recorded."""
-        marker = json.loads((self.out / stage / "stage.json").read_text(encoding="utf-8"))
-        return dict(marker["summary"])
+STAGES = tuple(STAGE_FUNCTIONS)
 
 
 def run_stage(context: Context, name: str, stage: Callable[[Context], dict[str, Any]]) -> bool:
@@ -90,12 +71,9 @@ def reproduce(
     stages: tuple[str, ...] = STAGES,
 ) -> Path:
     """Run the pipeline's ``stages`` into ``out`` and write ``out/report.md``; return its path."""
-    from kutta.experiments import stages as stage_functions
-    from kutta.experiments.report import write_report
-
     context = Context(Path(out), budget, executor or InProcessExecutor(), log)
     context.out.mkdir(parents=True, exist_ok=True)
     write_json(context.out / "budget.json", {"budget": budget.as_dict(), "stages": list(stages)})
     for name in stages:
-        run_stage(context, name, getattr(stage_functions, name))
+        run_stage(context, name, STAGE_FUNCTIONS[name])
     return write_report(context, STAGES)  # the report covers every finished stage

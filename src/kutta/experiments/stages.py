@@ -1,76 +1,55 @@
 """The stages of ``kutta reproduce`` (see :mod:`kutta.experiments.reproduce`).
 
-Each stage takes the :class:`~kutta.experiments.reproduce.Context`, writes its files into
+Each stage takes the :class:`~kutta.experiments.context.Context`, writes its files into
 its own directory and returns a JSON-ready summary of the numbers the report needs.
+:data:`STAGES` lists them in the order they run. The training runs' names and places are
+those of :mod:`kutta.experiments.runs`.
 """
 
 from __future__ import annotations
 
-import functools
+import dataclasses
 import math
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
+from kutta.agents.config import CURVE_TARGETS, EVALUATION_TARGETS, TrainConfig, load_config
+from kutta.experiments import runs
+from kutta.experiments.context import Context
 from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
-
-if TYPE_CHECKING:
-    from kutta.experiments.reproduce import Context
-
-#: Target speeds of the paper's evaluations (Fig. 5c, 6, 7, 8) [BL/s].
-EVALUATION_TARGETS = (0.8, 1.5, 2.5)
-
-
-def _sine(amplitude: float, times: np.ndarray) -> np.ndarray:
-    """``A sin t``."""
-    return np.asarray(amplitude * np.sin(times))
 
 
 def fig2(context: Context) -> dict[str, Any]:
     """Limit cycles: the sleigh (Fig. 2a, PAPER-NOTES 4) and the swimmer (Fig. 2b)."""
+    from kutta.analysis import analyse
+    from kutta.experiments.forced import Forcing, forced_sleigh, sleigh_figure, swimmer_figure
     from kutta.panel.swimmer import SwimmerParams, simulate_forced
     from kutta.plotting.common import save_png
-    from kutta.plotting.sleigh import serpentine_and_limit_cycle
-    from kutta.plotting.swimmer import swimmer_figure
-    from kutta.sleigh import SleighParams, analyse, simulate
+    from kutta.sleigh import SleighParams
 
     directory = context.directory("fig2")
     summary: dict[str, Any] = {"sleigh_u0": {}, "swimmer": {}}
     for preset, amplitude in (("low-speed", 1.0), ("high-speed", 1.2)):
-        forcing = functools.partial(_sine, amplitude)
-        t, states, _ = simulate(SleighParams.preset(preset), forcing, 400.0)
+        forcing = Forcing(amplitude=amplitude, duration=400.0)
+        t, states, _ = forced_sleigh(SleighParams.preset(preset), forcing)
         summary["sleigh_u0"][f"{preset}, A = {amplitude}"] = analyse(
             t, states[:, 0], states[:, 1], 100.0
         ).mean_u
         if preset == "high-speed":
             shown = t <= 100.0
             cycle = analyse(t[shown], states[shown, 0], states[shown, 1], 50.0)
-            figure = serpentine_and_limit_cycle(
-                t[shown],
-                states[shown],
-                cycle,
-                2 * math.pi,
-                title="Chaplygin sleigh, tau = 1.2 sin t",
-            )
+            title = "Chaplygin sleigh, tau = 1.2 sin t"
+            figure = sleigh_figure(t[shown], states[shown], cycle, forcing.frequency, title)
             save_png(figure, directory / "fig2a.png")
     for amplitude in (1.0, 1.2):
         run = simulate_forced(SwimmerParams(), amplitude, 100.0)
         cycle = analyse(run.t, run.u, run.omega, 40.0)
         summary["swimmer"][f"A = {amplitude}"] = {**cycle.as_dict(), "seconds": run.wall_seconds}
         if amplitude == 1.0:
-            start = int(np.searchsorted(run.t, run.t[-1] - 40.0))
-            figure = swimmer_figure(
-                run.x,
-                run.y,
-                run.u,
-                run.omega,
-                run.wake_positions,
-                run.wake_circulations,
-                window_start=start,
-            )
-            figure.suptitle("Free swimmer (NACA 0018, 100 panels), tau = sin t")
-            save_png(figure, directory / "fig2b.png")
+            title = "Free swimmer (NACA 0018, 100 panels), tau = sin t"
+            save_png(swimmer_figure(run, 40.0, title), directory / "fig2b.png")
     return summary
 
 
@@ -79,7 +58,7 @@ def fig3(context: Context) -> dict[str, Any]:
     from kutta.identify.dataset import DatasetRequest, build_datasets, save_dataset
     from kutta.identify.report import fit_report, write_fit_report
 
-    directory = context.directory("fig3")
+    directory = context.directory(runs.FITS_STAGE)
     requests = [
         DatasetRequest("swimmer", amplitude, 100.0, command="kutta reproduce")
         for amplitude in (1.0, 1.2)
@@ -90,32 +69,45 @@ def fig3(context: Context) -> dict[str, Any]:
         save_dataset(path, data)
     report = fit_report(paths, datasets, "step")
     write_fit_report(report, directory)
-    (directory / "params.toml").replace(directory / "low-speed.toml")
-    (directory / "params-2.toml").replace(directory / "high-speed.toml")
+    (directory / "params.toml").replace(runs.fit_file(context.out, "low"))
+    (directory / "params-2.toml").replace(runs.fit_file(context.out, "high"))
     return {
         "fits": [{key: fit[key] for key in ("params", "u0", "residual")} for fit in report.fits]
     }
 
 
-def _surrogate_jobs(context: Context) -> dict[str, TrainJob]:
-    budget, fits = context.budget, context.out / "fig3"
-    common = (
-        f"iterations={budget.surrogate_iterations}",
-        f"curriculum.starts={list(budget.curriculum_starts)}",
-        f"evaluate_every={budget.evaluate_every}",
+def _config(stage: str, **changes: Any) -> TrainConfig:
+    """The stage's paper configuration with ``changes``, quietly (no progress bar)."""
+    return dataclasses.replace(load_config(stage), progress_bar=False, **changes)
+
+
+#: The surrogate DPG runs' actor initialisations and their trainer stages.
+SURROGATE_INITS = (("pretrain", "surrogate-dpg"), ("random", "surrogate-dpg-random-init"))
+
+
+def _surrogate_config(context: Context, stage: str, fit: str, seed: int) -> TrainConfig:
+    budget, base = context.budget, load_config(stage)
+    fitted = str(runs.fit_file(context.out, fit))
+    return _config(
+        stage,
+        iterations=budget.surrogate_iterations,
+        curriculum=dataclasses.replace(base.curriculum, starts=tuple(budget.curriculum_starts)),
+        evaluate_every=budget.evaluate_every,
+        environment=dataclasses.replace(base.environment, sleigh_params=fitted),
+        seed=seed,
     )
-    runs = context.out / "surrogate"
+
+
+def _surrogate_jobs(context: Context) -> dict[str, TrainJob]:
+    seeds = range(context.budget.seeds)
+    planned = [("low", init, stage, seed) for seed in seeds for init, stage in SURROGATE_INITS]
+    planned.append(("high", "pretrain", "surrogate-dpg", 0))
+    directory = context.out / runs.SURROGATE_STAGE
     jobs = {}
-    for seed in range(budget.seeds):
-        low = (*common, f"environment.sleigh_params={fits / 'low-speed.toml'}", f"seed={seed}")
-        jobs[f"low-pretrain-s{seed}"] = TrainJob(
-            "surrogate-dpg", str(runs / f"low-pretrain-s{seed}"), low
-        )
-        jobs[f"low-random-s{seed}"] = TrainJob(
-            "surrogate-dpg-random-init", str(runs / f"low-random-s{seed}"), low
-        )
-    high = (*common, f"environment.sleigh_params={fits / 'high-speed.toml'}", "seed=0")
-    jobs["high-pretrain-s0"] = TrainJob("surrogate-dpg", str(runs / "high-pretrain-s0"), high)
+    for fit, init, stage, seed in planned:
+        name = runs.run_name(runs.surrogate_family(fit, init), seed)
+        config = _surrogate_config(context, stage, fit, seed)
+        jobs[name] = TrainJob(config, str(directory / name))
     return jobs
 
 
@@ -128,7 +120,7 @@ def _run_jobs(context: Context, stage: str, jobs: dict[str, TrainJob]) -> dict[s
 
 def surrogate(context: Context) -> dict[str, Any]:
     """DPG on the fitted surrogates: pre-trained and randomly initialised (Fig. 5a/5b)."""
-    return _run_jobs(context, "surrogate", _surrogate_jobs(context))
+    return _run_jobs(context, runs.SURROGATE_STAGE, _surrogate_jobs(context))
 
 
 def _curve_summary(run_dirs: list[str], column: str) -> dict[str, Any]:
@@ -150,20 +142,21 @@ def _curve_summary(run_dirs: list[str], column: str) -> dict[str, Any]:
 
 def fig5(context: Context) -> dict[str, Any]:
     """Learning curves with and without pre-training; the trained policy's limit cycles."""
-    from kutta.agents.evaluation import evaluate_policy, write_evaluation
     from kutta.agents.trainer import evaluation_column
+    from kutta.experiments.evaluation import evaluate_policy, write_evaluation
     from kutta.plotting.common import save_png
     from kutta.plotting.learning import learning_curves
 
     directory = context.directory("fig5")
-    runs, seeds = context.out / "surrogate", range(context.budget.seeds)
-    low_fit = str(context.out / "fig3" / "low-speed.toml")
+    trained, seeds = context.out / runs.SURROGATE_STAGE, range(context.budget.seeds)
+    low_fit = str(runs.fit_file(context.out, "low"))
     summary: dict[str, Any] = {"curves": {}, "trained": {}}
-    for target in (0.8, 2.5):
+    for target in CURVE_TARGETS:
         column = evaluation_column(target)
         curves, bands = {}, {}
         for init in ("pretrain", "random"):
-            dirs = [str(runs / f"low-{init}-s{seed}") for seed in seeds]
+            family = runs.surrogate_family("low", init)
+            dirs = [str(trained / runs.run_name(family, seed)) for seed in seeds]
             series = [read_metrics(d, column) for d in dirs]
             length = min(len(values) for _, values in series)
             stacked = np.array([values[:length] for _, values in series])
@@ -181,7 +174,9 @@ def fig5(context: Context) -> dict[str, Any]:
     for seed in seeds:
         for init in ("pretrain", "random"):
             report = evaluate_policy(
-                runs / f"low-{init}-s{seed}" / "checkpoints" / "best",
+                runs.best_checkpoint(
+                    trained / runs.run_name(runs.surrogate_family("low", init), seed)
+                ),
                 "sleigh",
                 list(EVALUATION_TARGETS),
                 low_fit,
@@ -200,33 +195,33 @@ def fig5(context: Context) -> dict[str, Any]:
 
 
 def _swimmer_jobs(context: Context) -> dict[str, TrainJob]:
-    budget, runs = context.budget, context.out / "swimmer"
-    common = (
-        f"iterations={budget.swimmer_trajectories}",
-        f"updates_per_iteration={budget.swimmer_updates}",
-    )
-    surrogate_runs = context.out / "surrogate"
-    jobs = {}
+    budget, directory = context.budget, context.out / runs.SWIMMER_STAGE
+    sizes = {
+        "iterations": budget.swimmer_trajectories,
+        "updates_per_iteration": budget.swimmer_updates,
+    }
+    planned = []
     for seed in range(budget.seeds):
-        best = surrogate_runs / f"low-pretrain-s{seed}" / "checkpoints" / "best"
-        jobs[f"transfer-low-s{seed}"] = TrainJob(
-            "transfer",
-            str(runs / f"transfer-low-s{seed}"),
-            (*common, f"init.checkpoint={best}", f"seed={seed}"),
-        )
-        jobs[f"direct-s{seed}"] = TrainJob(
-            "direct-swimmer", str(runs / f"direct-s{seed}"), (*common, f"seed={seed}")
-        )
-    best = surrogate_runs / "high-pretrain-s0" / "checkpoints" / "best"
-    jobs["transfer-high-s0"] = TrainJob(
-        "transfer", str(runs / "transfer-high-s0"), (*common, f"init.checkpoint={best}", "seed=0")
-    )
+        planned += [(runs.transfer_family("low"), "low", seed), (runs.DIRECT, "", seed)]
+    planned.append((runs.transfer_family("high"), "high", 0))
+    jobs = {}
+    for family, fit, seed in planned:
+        name = runs.run_name(family, seed)
+        if fit:
+            source = runs.run_name(runs.surrogate_family(fit, "pretrain"), seed)
+            best = runs.best_checkpoint(context.out / runs.SURROGATE_STAGE / source)
+            base = load_config("transfer")
+            init = dataclasses.replace(base.init, checkpoint=str(best))
+            config = _config("transfer", **sizes, init=init, seed=seed)
+        else:
+            config = _config("direct-swimmer", **sizes, seed=seed)
+        jobs[name] = TrainJob(config, str(directory / name))
     return jobs
 
 
 def swimmer(context: Context) -> dict[str, Any]:
     """Fine-tuning on the swimmer from both surrogates, and direct RL on the swimmer."""
-    return _run_jobs(context, "swimmer", _swimmer_jobs(context))
+    return _run_jobs(context, runs.SWIMMER_STAGE, _swimmer_jobs(context))
 
 
 def _low_frequency_fraction(trace: Any, transient: float) -> float:
@@ -242,23 +237,30 @@ def _low_frequency_fraction(trace: Any, transient: float) -> float:
 
 def fig678(context: Context) -> dict[str, Any]:
     """The swimmer policies before and after fine-tuning, and direct RL (Fig. 6-8)."""
-    from kutta.agents.evaluation import evaluate_policy, write_evaluation
+    from kutta.experiments.evaluation import evaluate_policy, write_evaluation
     from kutta.plotting.common import save_png
     from kutta.plotting.learning import learning_curves
 
     directory = context.directory("fig678")
-    surrogate_runs, swimmer_runs = context.out / "surrogate", context.out / "swimmer"
+    surrogate_runs = context.out / runs.SURROGATE_STAGE
+    swimmer_runs = context.out / runs.SWIMMER_STAGE
+    planned = [(fit, seed) for seed in range(context.budget.seeds) for fit in ("low", "")]
+    planned.append(("high", 0))
     policies = {}
-    for seed in range(context.budget.seeds):
-        policies[f"low-surrogate-s{seed}"] = surrogate_runs / f"low-pretrain-s{seed}"
-        policies[f"transfer-low-s{seed}"] = swimmer_runs / f"transfer-low-s{seed}"
-        policies[f"direct-s{seed}"] = swimmer_runs / f"direct-s{seed}"
-    policies["high-surrogate-s0"] = surrogate_runs / "high-pretrain-s0"
-    policies["transfer-high-s0"] = swimmer_runs / "transfer-high-s0"
+    for fit, seed in planned:
+        if not fit:
+            policies[runs.run_name(runs.DIRECT, seed)] = swimmer_runs / runs.run_name(
+                runs.DIRECT, seed
+            )
+            continue
+        source = runs.run_name(runs.surrogate_family(fit, "pretrain"), seed)
+        policies[runs.run_name(runs.surrogate_policy_family(fit), seed)] = surrogate_runs / source
+        tuned = runs.run_name(runs.transfer_family(fit), seed)
+        policies[tuned] = swimmer_runs / tuned
     summary: dict[str, Any] = {"evaluations": {}, "burst_and_coast": {}}
     for name, run in policies.items():
         report = evaluate_policy(
-            run / "checkpoints" / "best",
+            runs.best_checkpoint(run),
             "swimmer",
             list(EVALUATION_TARGETS),
             seconds=context.budget.evaluation_seconds,
@@ -272,18 +274,18 @@ def fig678(context: Context) -> dict[str, Any]:
         ]
         if name.endswith("s0"):
             write_evaluation(report, directory / name, title=f"{name} on the swimmer")
-    for figure_name, runs in (
-        ("fig6a", "transfer-low"),
-        ("fig7a", "transfer-high"),
-        ("fig8a", "direct"),
+    for figure_name, family in (
+        ("fig6a", runs.transfer_family("low")),
+        ("fig7a", runs.transfer_family("high")),
+        ("fig8a", runs.DIRECT),
     ):
         curves = {}
-        for run_dir in sorted(swimmer_runs.glob(f"{runs}-s*")):
+        for run_dir in sorted(swimmer_runs.glob(runs.run_name(family, "*"))):
             iterations, values = read_metrics(run_dir, "episode_reward")
             curves[run_dir.name] = (iterations, values)
         save_png(
             learning_curves(
-                curves, ylabel="episode reward (exploratory)", title=f"{runs} on the swimmer"
+                curves, ylabel="episode reward (exploratory)", title=f"{family} on the swimmer"
             ),
             directory / f"{figure_name}.png",
         )
@@ -302,10 +304,10 @@ def fig9(context: Context) -> dict[str, Any]:
     directory = context.directory("fig9")
     summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
     for seed in range(context.budget.seeds):
-        run = context.out / "swimmer" / f"transfer-low-s{seed}"
+        run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
         for name in BUILTIN_PATHS:
             record = track_to_directory(
-                run / "checkpoints" / "best",
+                runs.best_checkpoint(run),
                 name,
                 directory / name if seed == 0 else directory / f"s{seed}" / name,
                 backend="swimmer",
@@ -315,6 +317,13 @@ def fig9(context: Context) -> dict[str, Any]:
     return summary
 
 
-def relative(path: Path, root: Path) -> str:
-    """``path`` relative to ``root`` (for links in the report)."""
-    return str(path.relative_to(root))
+#: The stages in the order they run, each with the function that runs it.
+STAGES: dict[str, Callable[[Context], dict[str, Any]]] = {
+    "fig2": fig2,
+    "fig3": fig3,
+    "surrogate": surrogate,
+    "fig5": fig5,
+    "swimmer": swimmer,
+    "fig678": fig678,
+    "fig9": fig9,
+}

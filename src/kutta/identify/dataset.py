@@ -22,7 +22,6 @@ Units: the sleigh is dimensionless; the swimmer's u is in BL/s, omega in rad/s, 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import json
 import os
 import zipfile
@@ -34,6 +33,7 @@ import numpy as np
 from kutta import checks, fileio
 from kutta._version import __version__
 from kutta.errors import ParameterError
+from kutta.panel.swimmer import SwimmerParams, simulate_forced
 from kutta.parallel.executors import Executor, InProcessExecutor
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params, simulate
 
@@ -253,32 +253,6 @@ def make_sleigh_dataset(
     return transitions_from_trajectory(t, u, omega, torque, metadata)
 
 
-def _resolve_swimmer_params(swimmer: Any, params: Any) -> Any:
-    """``SwimmerParams()`` by default; a preset name or a ``.toml`` path if it supports them."""
-    cls = swimmer.SwimmerParams
-    if params is None:
-        return cls()
-    if isinstance(params, cls):
-        return params
-    if str(params).endswith(".toml") and hasattr(cls, "from_toml"):
-        return cls.from_toml(params)
-    if isinstance(params, str) and hasattr(cls, "preset"):
-        return cls.preset(params)
-    raise ParameterError(
-        f"swimmer params must be a SwimmerParams or a .toml file it reads, got {params!r}"
-    )
-
-
-def _result_array(result: Any, names: tuple[str, ...]) -> np.ndarray:
-    """The first of ``names`` found on a simulation result (attribute or mapping key)."""
-    for name in names:
-        if isinstance(result, dict) and name in result:
-            return np.asarray(result[name], dtype=np.float64)
-        if hasattr(result, name):
-            return np.asarray(getattr(result, name), dtype=np.float64)
-    raise ParameterError(f"the swimmer's result has none of the fields {', '.join(names)}")
-
-
 def _json_safe(value: Any) -> Any:
     """Parameters as JSON values: numbers, strings, lists and objects."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
@@ -295,7 +269,7 @@ def _json_safe(value: Any) -> Any:
 
 
 def make_swimmer_dataset(
-    params: Any = None,
+    params: SwimmerParams | str | os.PathLike[str] | None = None,
     amplitude: float = 1.0,
     duration: float = 100.0,
     dt: float = 0.1,
@@ -305,37 +279,20 @@ def make_swimmer_dataset(
 ) -> TransitionDataset:
     """Record the panel-method swimmer under the held torque ``A sin t`` from rest.
 
-    ``params`` is a ``kutta.panel.swimmer.SwimmerParams``, None (its defaults) or what its
-    ``from_toml``/``preset`` accept. The swimmer is imported here, not at module import.
+    ``params`` is a :class:`~kutta.panel.swimmer.SwimmerParams`, None (its defaults) or
+    the path of a TOML file with a ``[swimmer]`` table (:meth:`SwimmerParams.from_toml`).
     """
-    try:  # heavy and optional: imported on use, so the sleigh backend works without it
-        swimmer = importlib.import_module("kutta.panel.swimmer")
-    except ImportError as error:
-        raise ParameterError(
-            f"the swimmer backend needs kutta.panel.swimmer, which does not import ({error})"
-        ) from None
-
-    resolved = _resolve_swimmer_params(swimmer, params)
+    if params is None or isinstance(params, SwimmerParams):
+        resolved = params or SwimmerParams()
+    else:
+        resolved = SwimmerParams.from_toml(params)
     parameters = _json_safe(resolved)
     metadata = DatasetMetadata(
-        "swimmer",
-        parameters if isinstance(parameters, dict) else {},
-        amplitude,
-        dt,
-        duration,
-        seed,
-        noise,
-        command=command,
+        "swimmer", parameters, amplitude, dt, duration, seed, noise, command=command
     )
-    result = swimmer.simulate_forced(
-        resolved, metadata.amplitude, metadata.duration, control_dt=metadata.dt
-    )
-    t = _result_array(result, ("t", "time"))
-    u = _result_array(result, ("u",))
-    omega = _result_array(result, ("omega",))
-    torque = _result_array(result, ("tau", "torque"))
-    u, omega = _add_noise(u, omega, metadata.noise, seed)
-    return transitions_from_trajectory(t, u, omega, torque, metadata)
+    run = simulate_forced(resolved, metadata.amplitude, metadata.duration, control_dt=metadata.dt)
+    u, omega = _add_noise(run.u, run.omega, metadata.noise, seed)
+    return transitions_from_trajectory(run.t, u, omega, run.tau, metadata)
 
 
 def build_dataset(

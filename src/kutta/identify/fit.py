@@ -30,9 +30,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from kutta import checks
+from kutta.analysis import analyse
 from kutta.errors import ParameterError, SimulationError
 from kutta.identify.dataset import TransitionDataset
-from kutta.sleigh import DEFAULT_SUBSTEPS, STATE_SIZE, SleighParams, advance, analyse
+from kutta.sleigh import DEFAULT_SUBSTEPS, STATE_SIZE, SleighParams, advance
 
 #: One-step maps the fit offers (see the module docstring).
 METHODS = ("step", "euler")

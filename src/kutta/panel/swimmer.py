@@ -24,9 +24,12 @@ reused while it converges; the pose is advanced by second-order Adams-Bashforth.
 from __future__ import annotations
 
 import math
+import os
 import time as clock
+import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -106,15 +109,23 @@ class SwimmerParams:
                                 kutta=self.kutta)  # fmt: skip
         object.__setattr__(self, "solver", options)
 
-    @property
-    def mass_matrix(self) -> np.ndarray:
-        """(3, 3) diag(m, m, I)."""
-        return np.diag([self.mass, self.mass, self.inertia])
-
-    @property
-    def damping_matrix(self) -> np.ndarray:
-        """(3, 3) diag(c_u, c_v, c_omega)."""
-        return np.diag([self.damping_u, self.damping_v, self.damping_omega])
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike[str]) -> SwimmerParams:
+        """Read parameters from the ``[swimmer]`` table of a TOML file (field names as keys)."""
+        file = Path(path)
+        try:
+            document = tomllib.loads(file.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ParameterError(f"swimmer parameter file {file} does not exist") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+            raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
+        table = document.get("swimmer")
+        if not isinstance(table, dict):
+            raise ParameterError(f"{file}: expected a [swimmer] table of SwimmerParams fields")
+        try:
+            return cls(**table)
+        except TypeError as error:
+            raise ParameterError(f"{file}: {error}") from None
 
 
 def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -12,8 +12,8 @@ from kutta.parallel.executors import (
     InProcessExecutor,
     ProcessPoolExecutor,
     WorkerError,
-    make_executor,
 )
+from kutta.parallel.factory import make_executor
 
 __all__ = [
     "BACKENDS",

@@ -51,7 +51,7 @@ class InProcessExecutor(Executor):
     """Runs every item in this process, in order (the default for one worker)."""
 
     def __init__(self, retries: int = DEFAULT_RETRIES) -> None:
-        self.retries = _retries(retries)
+        self.retries = checked_retries(retries)
         self.workers = 1
 
     def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
@@ -65,7 +65,7 @@ class InProcessExecutor(Executor):
                     raise  # refused input fails the same way every time: report it as it is
                 except KuttaError as error:
                     if attempt == self.retries:
-                        raise WorkerError(_failure(index, attempt + 1, error)) from error
+                        raise WorkerError(failure_message(index, attempt + 1, error)) from error
         return results
 
 
@@ -86,7 +86,7 @@ class ProcessPoolExecutor(Executor):
     ) -> None:
         count = os.cpu_count() or 1 if workers is None else workers
         self.workers = checks.positive_int("workers", count)
-        self.retries = _retries(retries)
+        self.retries = checked_retries(retries)
         self.warm_up = warm_up
         self._pool: futures.ProcessPoolExecutor | None = None
 
@@ -126,7 +126,7 @@ class ProcessPoolExecutor(Executor):
                 attempts[index] += 1
                 if attempts[index] > self.retries:
                     self._discard_pool(wait=not broken)
-                    raise WorkerError(_failure(index, attempts[index], last)) from last
+                    raise WorkerError(failure_message(index, attempts[index], last)) from last
                 pending.append(index)
             if broken:
                 self._discard_pool(wait=False)
@@ -149,46 +149,15 @@ def _start_worker(warm_up: Callable[[], object] | None) -> None:
         warm_up()
 
 
-def make_executor(
-    backend: str = "auto",
-    workers: int | None = None,
-    address: str | None = None,
-    retries: int = DEFAULT_RETRIES,
-    warm_up: Callable[[], object] | None = None,
-) -> Executor:
-    """The executor called ``backend``.
-
-    Args:
-        backend: ``"auto"`` (a process pool when more than one worker is available,
-            else in-process), ``"inprocess"``, ``"process"`` or ``"ray"``.
-        workers: parallel workers; every core by default (``os.cpu_count()``).
-        address: Ray only: the address of a running cluster (``ray start --head``);
-            a local cluster of ``workers`` CPUs is started when omitted.
-        retries: attempts after the first for an item whose worker died or that raised.
-        warm_up: called once in each new pool worker (e.g. to load compiled kernels), so
-            that no item pays for it.
-    """
-    if backend not in BACKENDS:
-        raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    if address is not None and backend != "ray":
-        raise ParameterError(f"--address only applies to the ray backend, not {backend!r}")
-    count = checks.positive_int("workers", workers) if workers is not None else os.cpu_count() or 1
-    if backend == "ray":
-        from kutta.parallel.ray_executor import RayExecutor
-
-        return RayExecutor(workers=count, address=address, retries=retries, warm_up=warm_up)
-    if backend == "process" or (backend == "auto" and count > 1):
-        return ProcessPoolExecutor(count, retries, warm_up)
-    return InProcessExecutor(retries)
-
-
-def _retries(value: Any) -> int:
+def checked_retries(value: Any) -> int:
+    """``value`` if it is a whole number >= 0 (retries of a failed item), else ParameterError."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise ParameterError(f"retries must be a whole number >= 0, got {value!r}")
     return value
 
 
-def _failure(index: int, attempts: int, error: BaseException) -> str:
+def failure_message(index: int, attempts: int, error: BaseException) -> str:
+    """The message of a :class:`WorkerError`: which item, how many attempts, the last error."""
     return (
         f"item {index} failed on {attempts} attempt(s); last error: {type(error).__name__}: {error}"
     )

@@ -12,7 +12,7 @@ from typing import Any, TypeVar
 
 from kutta import checks
 from kutta.errors import ParameterError
-from kutta.parallel.executors import Executor, WorkerError, _failure, _retries
+from kutta.parallel.executors import Executor, WorkerError, checked_retries, failure_message
 from kutta.parallel.threads import THREAD_VARIABLES
 
 T = TypeVar("T")
@@ -41,7 +41,7 @@ class RayExecutor(Executor):
     ) -> None:
         self.workers = checks.positive_int("workers", workers)
         self.warm_up = warm_up
-        self.retries = _retries(retries)
+        self.retries = checked_retries(retries)
         self._ray = _import_ray()
         self._started_here = False
         if not self._ray.is_initialized():
@@ -73,7 +73,7 @@ class RayExecutor(Executor):
                 original = cause if isinstance(cause, BaseException) else error
                 if isinstance(original, ParameterError):
                     raise original from error
-                raise WorkerError(_failure(index, self.retries + 1, original)) from error
+                raise WorkerError(failure_message(index, self.retries + 1, original)) from error
         return results
 
     def close(self) -> None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from kutta.analysis import LimitCycle
 from kutta.plotting.common import moving_average
-from kutta.sleigh.limit_cycle import LimitCycle
 
 
 def serpentine_and_limit_cycle(

@@ -9,7 +9,6 @@ from kutta.sleigh.dynamics import (
     state_derivative,
 )
 from kutta.sleigh.integrate import DEFAULT_SUBSTEPS, advance, simulate
-from kutta.sleigh.limit_cycle import LimitCycle, analyse
 from kutta.sleigh.params import PRESET_NAMES, SleighParams, resolve_params
 
 __all__ = [
@@ -17,10 +16,8 @@ __all__ = [
     "PRESET_NAMES",
     "STATE_FIELDS",
     "STATE_SIZE",
-    "LimitCycle",
     "SleighParams",
     "advance",
-    "analyse",
     "constraint_point",
     "kinetic_energy",
     "reduced_velocity_derivative",

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from kutta import checks
-from kutta.angles import wrap_angle
+from kutta.frames import wrap_angle
 from kutta.tracking.paths import Path
 
 #: The paper's sight horizon, "d = 10 body lengths" [BL].

@@ -12,7 +12,8 @@ from kutta.agents.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.fitting import AdamState
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.rollout import EpisodeSpec, rollout
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 
 #: The vector and single sleigh envs compute the reward with different array shapes.
@@ -59,9 +60,9 @@ def test_rollout_independent_of_batching_and_path() -> None:
     weights = actor.numpy_state()
     explore = ExplorationSettings("epsilon-greedy", 0.2, 3.0)
     specs = [EpisodeSpec(seed=s, u_target=u, exploration=explore) for s, u in [(1, 0.8), (2, 1.5)]]
-    together = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs)
-    alone = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs[1:])
-    single = rollout(weights, EnvironmentSpec("sleigh", SHORT, batched=False), specs)
+    together = rollout(weights, EnvironmentSpec.sleigh(**SHORT), specs)
+    alone = rollout(weights, EnvironmentSpec.sleigh(**SHORT), specs[1:])
+    single = [rollout(weights, EnvironmentSpec.sleigh(**SHORT), [s])[0] for s in specs]
     np.testing.assert_array_equal(together[1].observations, alone[0].observations)
     np.testing.assert_array_equal(together[1].actions, alone[0].actions)
     for batched, sequential in zip(together, single, strict=True):

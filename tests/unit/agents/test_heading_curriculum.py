@@ -13,9 +13,10 @@ from kutta.agents.config import config_to_toml, load_config
 from kutta.agents.curriculum import HeadingCurriculum
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, HeadingSchedule, rollout
-from kutta.angles import wrap_angle
+from kutta.agents.rollout import EpisodeSpec, HeadingSchedule, rollout
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
+from kutta.frames import wrap_angle
 
 #: float32 observations hold theta_e to about 1e-7 rad (pi * 2^-24 ~ 2e-7).
 FLOAT32_ANGLE = 1e-6
@@ -109,10 +110,10 @@ def test_rollout_follows_the_schedule_and_ignores_batching() -> None:
         for s in (1, 2)
     ]
     specs.append(EpisodeSpec(seed=3, u_target=1.2, exploration=explore))  # constant heading
-    together = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs)
-    again = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs)
-    alone = rollout(weights, EnvironmentSpec("sleigh", SHORT), specs[1:2])
-    single = rollout(weights, EnvironmentSpec("sleigh", SHORT, batched=False), specs)
+    together = rollout(weights, EnvironmentSpec.sleigh(**SHORT), specs)
+    again = rollout(weights, EnvironmentSpec.sleigh(**SHORT), specs)
+    alone = rollout(weights, EnvironmentSpec.sleigh(**SHORT), specs[1:2])
+    single = [rollout(weights, EnvironmentSpec.sleigh(**SHORT), [s])[0] for s in specs]
     np.testing.assert_array_equal(together[0].observations, again[0].observations)
     np.testing.assert_array_equal(together[1].observations, alone[0].observations)
     np.testing.assert_array_equal(together[1].actions, alone[0].actions)

@@ -14,7 +14,7 @@ from kutta.agents.config import load_config
 from kutta.agents.fitting import FittedNetwork
 from kutta.agents.networks import Actor
 from kutta.agents.pretrain import PretrainSettings, pretrain
-from kutta.agents.rollout import EnvironmentSpec
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.parallel import ProcessPoolExecutor
 
@@ -128,7 +128,7 @@ def test_pretrained_actor_swims_a_periodic_gait() -> None:
     actor = FittedNetwork(Actor())
     actor.network.initialise(np.random.default_rng(7))
     settings = PretrainSettings(evaluation_seconds=200.0, evaluation_window=100.0)
-    environment = EnvironmentSpec("sleigh", {"params": "low-speed"})
+    environment = EnvironmentSpec.sleigh("low-speed")
     result = pretrain(actor, environment, settings, np.random.default_rng(7))
     law, learned = result.law_cycle, result.actor_cycle
     assert law.period == pytest.approx(2.0 * np.pi, rel=0.02)  # the law's forcing period

@@ -9,9 +9,9 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import kutta  # noqa: F401  (registers the environments)
-from kutta.angles import wrap_angle
 from kutta.envs import SleighEnv, SleighVectorEnv
 from kutta.errors import ParameterError
+from kutta.frames import wrap_angle
 from kutta.sleigh import SleighParams, advance
 
 

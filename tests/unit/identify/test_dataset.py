@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 from pathlib import Path
 
@@ -123,17 +122,12 @@ def test_build_dataset_defaults_the_sleigh_to_low_speed() -> None:
     assert data.metadata.parameters == SleighParams.low_speed().as_dict()
 
 
-def _swimmer_available() -> bool:
-    try:
-        return importlib.util.find_spec("kutta.panel.swimmer") is not None
-    except ModuleNotFoundError:
-        return False
-
-
-@pytest.mark.skipif(_swimmer_available(), reason="the swimmer is available")
-def test_swimmer_backend_without_the_swimmer_is_a_clear_error() -> None:
-    with pytest.raises(ParameterError, match=r"kutta\.panel\.swimmer"):
-        make_swimmer_dataset(amplitude=1.0, duration=1.0)
+def test_swimmer_dataset_reads_its_parameters_from_a_toml_file(tmp_path: Path) -> None:
+    params = tmp_path / "swimmer.toml"
+    params.write_text("[swimmer]\nmass = 0.5\n")
+    data = make_swimmer_dataset(params, amplitude=1.0, duration=0.3)
+    assert data.metadata.parameters["mass"] == 0.5
+    assert len(data) == 3
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from kutta.analysis import analyse
 from kutta.errors import ParameterError
 from kutta.identify import (
     MIN_TRANSITIONS,
@@ -18,7 +19,7 @@ from kutta.identify import (
     make_sleigh_dataset,
 )
 from kutta.identify.fit import PARAMETER_NAMES, analysis_window, one_step
-from kutta.sleigh import SleighParams, analyse
+from kutta.sleigh import SleighParams
 
 #: Noise-free sleigh data are fitted by the sleigh's own step: the issue's 1e-6 relative.
 RECOVERY_RTOL = 1e-6

@@ -50,12 +50,13 @@ def test_ray_reports_an_item_that_keeps_failing(cluster: object) -> None:
 def test_ray_rollouts_match_in_process_bit_for_bit(cluster: object) -> None:
     from kutta.agents.exploration import ExplorationSettings
     from kutta.agents.networks import Actor
-    from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout_episodes
+    from kutta.agents.rollout import EpisodeSpec, rollout_episodes
+    from kutta.envs.spec import EnvironmentSpec
 
     actor = Actor()
     actor.initialise(np.random.default_rng(1))
     weights = actor.numpy_state()
-    environment = EnvironmentSpec("sleigh", {"episode_seconds": 5.0})
+    environment = EnvironmentSpec.sleigh(episode_seconds=5.0)
     exploration = ExplorationSettings("epsilon-greedy", 0.2, 3.0)
     episodes = [EpisodeSpec(seed=i, u_target=1.0, exploration=exploration) for i in range(12)]
     local = rollout_episodes(weights, environment, episodes)

@@ -7,7 +7,8 @@ import pytest
 
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.networks import Actor
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout_episodes
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
+from kutta.envs.spec import EnvironmentSpec
 from kutta.parallel import InProcessExecutor, ProcessPoolExecutor
 
 
@@ -41,7 +42,7 @@ def pool() -> ProcessPoolExecutor:
 
 
 def test_sleigh_rollouts_identical_in_process_and_on_a_pool(pool: ProcessPoolExecutor) -> None:
-    environment = EnvironmentSpec("sleigh", {"episode_seconds": 5.0})
+    environment = EnvironmentSpec.sleigh(episode_seconds=5.0)
     episodes = _episodes(23, "epsilon-greedy", 3.0)  # three chunks: 10, 10, 3
     serial = rollout_episodes(_actor(), environment, episodes, InProcessExecutor())
     parallel = rollout_episodes(_actor(), environment, episodes, pool)
@@ -52,7 +53,7 @@ def test_sleigh_rollouts_identical_in_process_and_on_a_pool(pool: ProcessPoolExe
 
 
 def test_swimmer_rollouts_identical_in_process_and_on_a_pool(pool: ProcessPoolExecutor) -> None:
-    environment = EnvironmentSpec("swimmer", {"episode_seconds": 2.0})
+    environment = EnvironmentSpec.swimmer(episode_seconds=2.0)
     episodes = _episodes(3, "gaussian", 0.2)
     serial = rollout_episodes(_actor(), environment, episodes)
     parallel = rollout_episodes(_actor(), environment, episodes, pool)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kutta.analysis import analyse
 from kutta.errors import ParameterError
-from kutta.sleigh import SleighParams, analyse, simulate
+from kutta.sleigh import SleighParams, simulate
 
 #: The issue's bar for reproducing PAPER-NOTES item 4 (tau = A sin t, last 100 s of 400 s).
 MEAN_SPEED_TOLERANCE = 2e-3

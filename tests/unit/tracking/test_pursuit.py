@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from kutta.angles import wrap_angle
 from kutta.errors import ParameterError
+from kutta.frames import wrap_angle
 from kutta.sleigh import SleighParams, advance
 from kutta.tracking import Path, PurePursuit, PursuitParams
 

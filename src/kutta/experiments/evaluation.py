@@ -17,15 +17,15 @@ from typing import Any
 import numpy as np
 
 from kutta.agents.checkpoint import load_checkpoint
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout_episodes
+from kutta.agents.config import EVALUATION_SEED
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
+from kutta.analysis import analyse
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.fileio import save_npz, write_json, write_text
+from kutta.frames import wrap_angle
 from kutta.parallel.executors import Executor
 from kutta.plotting.learning import EvaluationTrace
-from kutta.sleigh import analyse
-
-#: Seed of the evaluation episodes (no noise: it only seeds the environment's reset).
-EVALUATION_SEED = 12345
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
     window = float(trace.times[-1] - transient)
     cycle = analyse(trace.times, trace.u, trace.omega, window)
     keep = trace.times >= transient
-    heading = np.abs(np.angle(np.exp(1j * (trace.theta_target - trace.theta[keep]))))
+    heading = np.abs(wrap_angle(trace.theta_target - trace.theta[keep]))
     return {
         "u_target": trace.u_target,
         "mean_u": cycle.mean_u,
@@ -96,10 +96,12 @@ def evaluate_policy(
     networks = load_checkpoint(checkpoint).networks
     if "actor" not in networks:
         raise ParameterError(f"{checkpoint} holds no actor")
-    kwargs: dict[str, Any] = {"episode_seconds": seconds}
     if backend == "sleigh":
-        kwargs["params"] = sleigh_params
-    environment = EnvironmentSpec(backend, kwargs)
+        environment = EnvironmentSpec.sleigh(sleigh_params, episode_seconds=seconds)
+    elif backend == "swimmer":
+        environment = EnvironmentSpec.swimmer(episode_seconds=seconds)
+    else:
+        raise ParameterError(f"backend must be sleigh or swimmer, got {backend!r}")
     specs = [EpisodeSpec(EVALUATION_SEED, float(u), theta_target) for u in targets]
     trajectories = rollout_episodes(networks["actor"], environment, specs, executor)
     traces = [trace_of(t, u, theta_target) for t, u in zip(trajectories, targets, strict=True)]

@@ -1,0 +1,129 @@
+"""The environment of a rollout, typed: the task's settings and the body's parameters.
+
+An :class:`EnvironmentSpec` is built once (from a run's configuration, or by
+:meth:`EnvironmentSpec.sleigh` / :meth:`EnvironmentSpec.swimmer`) and passed down to
+whatever builds environments: the rollout layer, pre-training, evaluation. It is a
+frozen, picklable value, so it travels to a process pool or a Ray worker as it is; no
+preset name or parameter file is read again on the way.
+
+The backend follows from the parameters: :class:`~kutta.sleigh.SleighParams` drive the
+Chaplygin sleigh (``kutta/Sleigh-v0``), :class:`~kutta.panel.swimmer.SwimmerParams` the
+panel-method swimmer (``kutta/Swimmer-v0``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+from kutta import checks
+from kutta.envs.backend import Backend, SleighBackend
+from kutta.envs.swimmer_env import SwimmerBackend, resolve_swimmer_params
+from kutta.envs.task import TaskConfig
+from kutta.envs.vector import SwimmingVectorEnv
+from kutta.errors import ParameterError
+from kutta.panel.swimmer import FOILS, SwimmerParams
+from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
+
+#: Backend names, in the order ``--backend`` lists them.
+BACKENDS = ("sleigh", "swimmer")
+
+
+@dataclass(frozen=True)
+class EnvironmentSpec:
+    """The swimming task on one body: everything needed to build its environments.
+
+    Attributes:
+        params: the body's parameters; their type chooses the backend.
+        task: the task's settings (control interval, episode length, ``tau_m``, reward).
+        substeps: integration steps per control interval (the sleigh's RK4 steps, the
+            swimmer's solver steps).
+        foil: the swimmer's foil, one of :data:`~kutta.panel.swimmer.FOILS` (swimmer only).
+        panels: panels on the swimmer's foil (swimmer only).
+    """
+
+    params: SleighParams | SwimmerParams = field(default_factory=SleighParams.low_speed)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    substeps: int = DEFAULT_SUBSTEPS
+    foil: str = "naca0018"
+    panels: int = 100
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.params, SleighParams | SwimmerParams):
+            raise ParameterError(
+                f"params must be a SleighParams or a SwimmerParams, got {self.params!r}"
+            )
+        checks.positive_int("substeps", self.substeps)
+        checks.positive_int("panels", self.panels)
+        if self.foil not in FOILS:
+            raise ParameterError(f"foil must be one of {FOILS}, got {self.foil!r}")
+
+    @classmethod
+    def sleigh(
+        cls,
+        params: SleighParams | str | os.PathLike[str] = "low-speed",
+        substeps: int = DEFAULT_SUBSTEPS,
+        **task: Any,
+    ) -> EnvironmentSpec:
+        """The sleigh (a preset name, a ``.toml`` file or parameters); ``task``: TaskConfig
+        fields (``dt``, ``episode_seconds``, ``torque_limit``, ...)."""
+        return cls(resolve_params(params), _task(task), substeps)
+
+    @classmethod
+    def swimmer(
+        cls,
+        params: SwimmerParams | str | os.PathLike[str] | None = None,
+        foil: str = "naca0018",
+        panels: int = 100,
+        substeps: int = 1,
+        **task: Any,
+    ) -> EnvironmentSpec:
+        """The swimmer (its defaults, a ``.toml`` file with a ``[swimmer]`` table, or
+        parameters); ``task``: TaskConfig fields."""
+        return cls(resolve_swimmer_params(params), _task(task), substeps, foil, panels)
+
+    @property
+    def backend(self) -> str:
+        """``"sleigh"`` or ``"swimmer"``, from the type of :attr:`params`."""
+        return "sleigh" if isinstance(self.params, SleighParams) else "swimmer"
+
+    @property
+    def dt(self) -> float:
+        """Control interval [s]."""
+        return self.task.dt
+
+    @property
+    def steps(self) -> int:
+        """Control steps per episode."""
+        return self.task.episode_steps
+
+    @property
+    def torque_limit(self) -> float:
+        """``tau_m`` [-]: torque = ``torque_limit * action``."""
+        return self.task.torque_limit
+
+    def with_seconds(self, episode_seconds: float) -> EnvironmentSpec:
+        """The same environment with episodes of ``episode_seconds`` [s]."""
+        task = dataclasses.replace(self.task, episode_seconds=episode_seconds)
+        return dataclasses.replace(self, task=task)
+
+    def make_backend(self, batch_size: int) -> Backend:
+        """A backend of ``batch_size`` bodies."""
+        if isinstance(self.params, SleighParams):
+            return SleighBackend(self.params, batch_size, self.task.dt, self.substeps)
+        return SwimmerBackend(
+            self.params, batch_size, self.task.dt, self.foil, self.panels, self.substeps
+        )
+
+    def make_vector_env(self, batch_size: int) -> SwimmingVectorEnv:
+        """The task on ``batch_size`` bodies in lock step (one vector environment)."""
+        return SwimmingVectorEnv(self.make_backend(batch_size), self.task)
+
+
+def _task(settings: dict[str, Any]) -> TaskConfig:
+    try:
+        return TaskConfig(**settings)
+    except TypeError as error:
+        raise ParameterError(f"unknown environment setting: {error}") from None
