@@ -32,17 +32,20 @@ from kutta.agents.dpg import DPGSettings, Learner, update
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
 from kutta.agents.networks import Actor, Critic
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, rollout
+from kutta.agents.rollout import EpisodeSpec, rollout
 from kutta.agents.trainer import add_to_buffer, train
+from kutta.envs.spec import EnvironmentSpec
 
 PAPER_SECONDS_PER_1000_UPDATES = 16.1 * 60
 PAPER_SECONDS_PER_10_TRAJECTORIES = 6.1
 
 
 def _trajectories(actor: Actor, count: int, seed: int) -> list:  # type: ignore[type-arg]
-    specs = [EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
-             for i in range(count)]  # fmt: skip
-    return rollout(actor.numpy_state(), EnvironmentSpec("sleigh", {"params": "low-speed"}), specs)
+    specs = [
+        EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
+        for i in range(count)
+    ]
+    return rollout(actor.numpy_state(), EnvironmentSpec.sleigh("low-speed"), specs)
 
 
 def bench_rollouts(actor: Actor, repeats: int) -> float:
@@ -94,9 +97,17 @@ def measure_stage(iterations: int) -> float:
     """Seconds per iteration of the real trainer at the paper's settings."""
     out = tempfile.mkdtemp(prefix="kutta-bench-")
     try:
-        config = load_config("surrogate-dpg", None, [f"iterations={iterations}",
-                             "tensorboard=false", "progress_bar=false", "evaluate_every=10",
-                             f"checkpoint_every={max(1, iterations // 2)}"])  # fmt: skip
+        config = load_config(
+            "surrogate-dpg",
+            None,
+            [
+                f"iterations={iterations}",
+                "tensorboard=false",
+                "progress_bar=false",
+                "evaluate_every=10",
+                f"checkpoint_every={max(1, iterations // 2)}",
+            ],
+        )
         started = time.perf_counter()
         train(config, out)
         return (time.perf_counter() - started) / iterations
@@ -108,8 +119,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=200, help="DPG updates to time")
     parser.add_argument("--rollouts", type=int, default=10, help="batches of 10 to time")
-    parser.add_argument("--measure-iterations", type=int, default=0,
-                        help="also time this many real trainer iterations")  # fmt: skip
+    parser.add_argument(
+        "--measure-iterations",
+        type=int,
+        default=0,
+        help="also time this many real trainer iterations",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(describe())

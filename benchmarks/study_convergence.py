@@ -2,7 +2,7 @@
 
 Run: ``.venv/bin/python benchmarks/study_convergence.py [--quick]``. Prints one row per
 (amplitude, panels, dt): u0 (mean u over the last 40 s of 100 s from rest under
-tau = A sin t), the omega amplitude and period (kutta.sleigh.limit_cycle.analyse), and the
+tau = A sin t), the omega amplitude and period (kutta.analysis.analyse), and the
 free-body momentum drift (no dissipation, tau = sin t, 10 s; kutta.validation.cases).
 Not a speed benchmark: ``./dev bench`` does not run it.
 """
@@ -12,9 +12,9 @@ from __future__ import annotations
 import sys
 import time
 
+from kutta.analysis import analyse
 from kutta.panel import geometry
 from kutta.panel.swimmer import simulate_forced
-from kutta.sleigh.limit_cycle import analyse
 from kutta.validation.cases import momentum_drift
 
 PANELS = (50, 100, 200, 400)

@@ -7,9 +7,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from kutta.panel.cycle import cycle_shape
+from kutta.analysis import analyse, cycle_shape
 from kutta.panel.swimmer import Swimmer, simulate_forced
-from kutta.sleigh.limit_cycle import analyse
 from kutta.validation import cases
 
 pytestmark = pytest.mark.slow

@@ -27,6 +27,7 @@ import torch
 from torch import nn
 
 from kutta import checks
+from kutta.envs.task import DEFAULT_TASK
 from kutta.errors import ParameterError
 
 #: Size of the state ``(u, omega, theta_e, u_t)``.
@@ -37,7 +38,7 @@ ACTION_SIZE = 1
 HIDDEN_LAYERS = 5
 HIDDEN_WIDTH = 40
 #: ``tau_m``, the torque bound of the attenuation (paper: 4).
-TORQUE_LIMIT = 4.0
+TORQUE_LIMIT = DEFAULT_TASK.torque_limit
 
 StateDict = dict[str, np.ndarray]
 
@@ -163,8 +164,11 @@ def flatten(state: StateDict) -> FlatNetwork:
     """The :class:`FlatNetwork` of a numpy state dict (``layers.<i>.weight`` / ``.bias``)."""
     indices = sorted(int(key.split(".")[1]) for key in state if key.endswith(".weight"))
     weights = [np.asarray(state[f"layers.{i}.weight"], dtype=np.float64) for i in indices]
-    pieces = [p for i, w in zip(indices, weights, strict=True)
-              for p in (w.ravel(), np.asarray(state[f"layers.{i}.bias"], np.float64))]  # fmt: skip
+    pieces = [
+        p
+        for i, w in zip(indices, weights, strict=True)
+        for p in (w.ravel(), np.asarray(state[f"layers.{i}.bias"], np.float64))
+    ]
     sizes = np.array([weights[0].shape[1], *(w.shape[0] for w in weights)], dtype=np.int64)
     return FlatNetwork(np.ascontiguousarray(np.concatenate(pieces)), sizes)
 

@@ -11,6 +11,7 @@ from typing import Protocol
 import numpy as np
 
 from kutta import checks
+from kutta.frames import to_world
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, advance
 from kutta.sleigh.dynamics import STATE_SIZE
 
@@ -50,8 +51,11 @@ def foil_outline(points: int = 40, thickness: float = 0.18) -> np.ndarray:
     """
     beta = np.linspace(0.0, np.pi, points)
     xc = 0.5 * (1.0 - np.cos(beta))
-    half = 5.0 * thickness * (0.2969 * np.sqrt(xc) - 0.1260 * xc - 0.3516 * xc**2
-                              + 0.2843 * xc**3 - 0.1036 * xc**4)  # fmt: skip
+    half = (
+        5.0
+        * thickness
+        * (0.2969 * np.sqrt(xc) - 0.1260 * xc - 0.3516 * xc**2 + 0.2843 * xc**3 - 0.1036 * xc**4)
+    )
     upper = np.stack([0.5 - xc, half], axis=1)
     lower = np.stack([0.5 - xc[::-1], -half[::-1]], axis=1)
     return np.concatenate([upper, lower[1:-1]])
@@ -86,9 +90,7 @@ class SleighBackend:
 
     def outline(self, index: int) -> np.ndarray:
         _, _, x, y, theta = self._state[index]
-        c, s = np.cos(theta), np.sin(theta)
-        rotation = np.array([[c, -s], [s, c]])
-        return np.asarray(self._outline @ rotation.T + np.array([x, y]))
+        return to_world(self._outline, np.array([x, y]), float(theta))
 
     def wake(self, index: int) -> tuple[np.ndarray, np.ndarray] | None:
         return None

@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kutta import checks
-from kutta.angles import wrap_angle
 from kutta.errors import ParameterError, SimulationError
+from kutta.frames import wrap_angle
 
 #: Bound on |u| in the observation space [BL/s].
 SPEED_BOUND = 100.0
@@ -119,6 +119,10 @@ def validate_target_speed(value: object) -> float:
     return speed
 
 
+#: The task's defaults: the paper's dt, episode length, tau_m and reward weights.
+DEFAULT_TASK = TaskConfig()
+
+
 def tracking_reward(
     u: np.ndarray | float,
     u_target: np.ndarray | float,
@@ -153,10 +157,19 @@ def observe(
         SimulationError: if a state is non-finite or outside the observation bounds.
     """
     u, omega = kinematics[:, 0], kinematics[:, 1]
-    if not (np.all(np.isfinite(kinematics)) and np.all(np.abs(u) <= SPEED_BOUND)
-            and np.all(np.abs(omega) <= YAW_RATE_BOUND)):  # fmt: skip
-        bad = int(np.argmax(~np.isfinite(u) | (np.abs(u) > SPEED_BOUND)
-                            | ~np.isfinite(omega) | (np.abs(omega) > YAW_RATE_BOUND)))  # fmt: skip
+    if not (
+        np.all(np.isfinite(kinematics))
+        and np.all(np.abs(u) <= SPEED_BOUND)
+        and np.all(np.abs(omega) <= YAW_RATE_BOUND)
+    ):
+        bad = int(
+            np.argmax(
+                ~np.isfinite(u)
+                | (np.abs(u) > SPEED_BOUND)
+                | ~np.isfinite(omega)
+                | (np.abs(omega) > YAW_RATE_BOUND)
+            )
+        )
         raise SimulationError(
             f"state left the physical envelope (|u| <= {SPEED_BOUND}, |omega| <= "
             f"{YAW_RATE_BOUND}, finite): u = {float(u[bad])!r}, omega = {float(omega[bad])!r}"

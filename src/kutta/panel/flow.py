@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kutta import frames
 from kutta.errors import SimulationError
 from kutta.panel import potentials, wake
 from kutta.panel.solver import BodySolver, PotentialHistory, StepSolution, StepSystem
@@ -85,7 +86,7 @@ def wake_on_body(
     """
     if positions.shape[0] == 0:
         return np.zeros((body.count, 2)), np.zeros(body.count)
-    local = np.ascontiguousarray(wake.to_body(positions, position, heading))
+    local = np.ascontiguousarray(frames.to_body(positions, position, heading))
     gammas = np.ascontiguousarray(circulations)
     centroid = body.contour.centroid
     velocity, potential = potentials.wake_field(
@@ -175,7 +176,7 @@ class UnsteadyFlow:
         guarded = wake.guard(
             trial, body.nodes, position, heading, options.guard_distance, options.shed_exclusion
         )
-        stream_body = wake.rotation(heading).T @ np.asarray(stream_world, dtype=np.float64)
+        stream_body = frames.rotation(heading).T @ np.asarray(stream_world, dtype=np.float64)
         induced, potential = wake_on_body(body, trial, self.wake.circulations, position, heading)
         if self.shed_speed is None:
             length = body.shed_length(np.asarray(shed_velocity, dtype=np.float64), stream_body, dt)
@@ -208,7 +209,7 @@ class UnsteadyFlow:
         positions, circulations = system.trial_wake, self.wake.circulations
         if system.shed:
             centre_body = 0.5 * (system.shed_start + system.shed_end)
-            centre = wake.to_world(centre_body[None, :], position, heading)
+            centre = frames.to_world(centre_body[None, :], position, heading)
             positions = np.vstack([positions, centre])
             circulations = np.append(circulations, solution.shed_circulation)
         rates = wake.velocities(
@@ -232,7 +233,7 @@ class UnsteadyFlow:
         if system.shed:
             u, v, w = np.asarray(velocity, dtype=np.float64)
             local = np.array([u - w * centre_body[1], v + w * centre_body[0]])
-            relative = rates[-1] - wake.rotation(heading) @ local
+            relative = rates[-1] - frames.rotation(heading) @ local
             self.shed_speed = float(np.hypot(relative[0], relative[1]))
         self.previous_rates, self.rates = self.rates, rates
         self.bound_circulation = solution.bound_circulation

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kutta import checks
+from kutta import checks, frames
 from kutta.errors import ParameterError
 
 #: Spacing rules for the nodes along the chord: "cosine" clusters them at both ends,
@@ -141,9 +141,7 @@ class Contour:
         order. ``angle = pi`` about the centroid gives kutta's swimmer body frame (x
         towards the leading edge).
         """
-        c, s = math.cos(angle), math.sin(angle)
-        rotation = np.array([[c, -s], [s, c]])
-        shifted = (self.nodes - np.asarray(origin, dtype=np.float64)) @ rotation.T
+        shifted = (self.nodes - np.asarray(origin, dtype=np.float64)) @ frames.rotation(angle).T
         return Contour(shifted, self.sharp_trailing_edge, name or self.name)
 
 

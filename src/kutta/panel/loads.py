@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kutta import checks
+from kutta import checks, frames
 from kutta.panel.solver import BodySolver
 
 
@@ -103,12 +103,10 @@ def bound_impulse(
     gamma L at 100 panels on a NACA 0018), so the sum of the "circulations" is not zero
     and :func:`surface_impulse` depends on the origin and drifts as the body travels. With
     Gamma_b, bound plus wake circulation is zero (Kelvin) and the impulse is
-    origin-independent (docs/panel-method.md, "Fluid impulse").
+    origin-independent (docs/panel-method.md, "Pressure and loads").
     """
     c = body.contour
-    turn = np.array(
-        [[math.cos(heading), -math.sin(heading)], [math.sin(heading), math.cos(heading)]]
-    )
+    turn = frames.rotation(heading)
     surface = -body.options.density * (np.asarray(potential) * c.lengths) @ c.normals
     te = turn @ c.trailing_edge + np.asarray(position, dtype=np.float64)
     edge = body.options.density * bound_circulation * np.array([te[1], -te[0]])

@@ -20,10 +20,10 @@ import numpy as np
 
 from kutta import checks
 from kutta.errors import ParameterError
+from kutta.frames import rotation
 from kutta.panel.flow import UnsteadyFlow
 from kutta.panel.geometry import Contour
 from kutta.panel.solver import BodySolver, SolverOptions
-from kutta.panel.wake import rotation
 
 
 @dataclass(frozen=True)

@@ -7,21 +7,14 @@ the body frame and rotated back.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from kutta.errors import SimulationError
+from kutta.frames import rotation, to_body, to_world
 from kutta.panel import kernels
 
 #: Initial number of vortex slots; the storage doubles when full.
 _INITIAL_CAPACITY = 1024
-
-
-def rotation(angle: float) -> np.ndarray:
-    """(2, 2) rotation matrix R(angle): body-frame components -> world-frame components."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 class Wake:
@@ -79,16 +72,6 @@ class Wake:
         if positions.shape != (self._size, 2) or not np.all(np.isfinite(positions)):
             raise SimulationError("wake convection produced a non-finite vortex position")
         self._positions[: self._size] = positions
-
-
-def to_body(points_world: np.ndarray, position: np.ndarray, heading: float) -> np.ndarray:
-    """(P, 2) body-frame coordinates of world points (P, 2), body at ``position``, ``heading``."""
-    return np.asarray((points_world - position) @ rotation(heading))
-
-
-def to_world(points_body: np.ndarray, position: np.ndarray, heading: float) -> np.ndarray:
-    """(P, 2) world coordinates of body-frame points (P, 2)."""
-    return np.asarray(points_body @ rotation(heading).T + position)
 
 
 def guard(

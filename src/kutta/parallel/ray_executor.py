@@ -12,7 +12,7 @@ from typing import Any, TypeVar
 
 from kutta import checks
 from kutta.errors import ParameterError
-from kutta.parallel.executors import Executor, WorkerError, _failure, _retries
+from kutta.parallel.executors import Executor, WorkerError, checked_retries, failure_message
 from kutta.parallel.threads import THREAD_VARIABLES
 
 T = TypeVar("T")
@@ -41,19 +41,24 @@ class RayExecutor(Executor):
     ) -> None:
         self.workers = checks.positive_int("workers", workers)
         self.warm_up = warm_up
-        self.retries = _retries(retries)
+        self.retries = checked_retries(retries)
         self._ray = _import_ray()
         self._started_here = False
         if not self._ray.is_initialized():
             runtime_env = {"env_vars": dict.fromkeys(THREAD_VARIABLES, "1")}
             if address is None:
-                self._ray.init(num_cpus=self.workers, include_dashboard=False,
-                               runtime_env=runtime_env, log_to_driver=False)  # fmt: skip
+                self._ray.init(
+                    num_cpus=self.workers,
+                    include_dashboard=False,
+                    runtime_env=runtime_env,
+                    log_to_driver=False,
+                )
             else:
                 self._ray.init(address=address, runtime_env=runtime_env, log_to_driver=False)
             self._started_here = True
-        self._remote = self._ray.remote(num_cpus=1, max_retries=self.retries,
-                                        retry_exceptions=True)(_call)  # fmt: skip
+        self._remote = self._ray.remote(
+            num_cpus=1, max_retries=self.retries, retry_exceptions=True
+        )(_call)
 
     def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
         references = [self._remote.remote(function, item, self.warm_up) for item in items]
@@ -68,7 +73,7 @@ class RayExecutor(Executor):
                 original = cause if isinstance(cause, BaseException) else error
                 if isinstance(original, ParameterError):
                     raise original from error
-                raise WorkerError(_failure(index, self.retries + 1, original)) from error
+                raise WorkerError(failure_message(index, self.retries + 1, original)) from error
         return results
 
     def close(self) -> None:

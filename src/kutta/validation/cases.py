@@ -14,13 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from kutta.frames import rotation
 from kutta.panel import geometry
 from kutta.panel.flow import UnsteadyFlow
 from kutta.panel.loads import added_mass, bound_impulse, steady_flow
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
 from kutta.panel.solver import BodySolver
 from kutta.panel.swimmer import Swimmer, SwimmerParams
-from kutta.panel.wake import rotation
 
 ALPHA = math.radians(5.0)
 #: Exact Wagner function phi(s) (VALIDATION.md).

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from kutta.analysis import cycle_shape
 from kutta.errors import ParameterError
 from kutta.panel import geometry
-from kutta.panel.cycle import cycle_shape
 from kutta.panel.swimmer import simulate_forced
 
 #: Least-squares harmonics of exact sinusoids sampled at 100 per second: round-off.

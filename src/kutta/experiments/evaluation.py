@@ -17,15 +17,15 @@ from typing import Any
 import numpy as np
 
 from kutta.agents.checkpoint import load_checkpoint
-from kutta.agents.rollout import EnvironmentSpec, EpisodeSpec, Trajectory, rollout_episodes
+from kutta.agents.config import EVALUATION_SEED
+from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
+from kutta.analysis import analyse
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.fileio import save_npz, write_json, write_text
+from kutta.frames import wrap_angle
 from kutta.parallel.executors import Executor
 from kutta.plotting.learning import EvaluationTrace
-from kutta.sleigh import analyse
-
-#: Seed of the evaluation episodes (no noise: it only seeds the environment's reset).
-EVALUATION_SEED = 12345
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,16 @@ class EvaluationReport:
 def trace_of(trajectory: Trajectory, u_target: float, theta_target: float) -> EvaluationTrace:
     """The :class:`EvaluationTrace` of a rollout trajectory."""
     infos = trajectory.infos
-    return EvaluationTrace(u_target, infos["time"], infos["u"], infos["omega"], infos["theta"],
-                           theta_target, trajectory.rewards, infos["torque"])  # fmt: skip
+    return EvaluationTrace(
+        u_target,
+        infos["time"],
+        infos["u"],
+        infos["omega"],
+        infos["theta"],
+        theta_target,
+        trajectory.rewards,
+        infos["torque"],
+    )
 
 
 def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float | None]:
@@ -53,12 +61,13 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
     window = float(trace.times[-1] - transient)
     cycle = analyse(trace.times, trace.u, trace.omega, window)
     keep = trace.times >= transient
-    heading = np.abs(np.angle(np.exp(1j * (trace.theta_target - trace.theta[keep]))))
+    heading = np.abs(wrap_angle(trace.theta_target - trace.theta[keep]))
     return {
         "u_target": trace.u_target,
         "mean_u": cycle.mean_u,
         "relative_speed_error": (cycle.mean_u - trace.u_target) / trace.u_target
-        if trace.u_target > 0 else None,
+        if trace.u_target > 0
+        else None,
         "mean_abs_heading_error": float(np.mean(heading)),
         "reward_per_step": float(np.mean(trace.rewards)),
         "reward_per_step_after_transient": float(np.mean(trace.rewards[keep[1:]])),
@@ -67,7 +76,7 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
         "omega_amplitude": cycle.omega_amplitude,
         "u_amplitude": cycle.u_amplitude,
         "mean_abs_torque": float(np.mean(np.abs(trace.torque))),
-    }  # fmt: skip
+    }
 
 
 def evaluate_policy(
@@ -87,10 +96,12 @@ def evaluate_policy(
     networks = load_checkpoint(checkpoint).networks
     if "actor" not in networks:
         raise ParameterError(f"{checkpoint} holds no actor")
-    kwargs: dict[str, Any] = {"episode_seconds": seconds}
     if backend == "sleigh":
-        kwargs["params"] = sleigh_params
-    environment = EnvironmentSpec(backend, kwargs)
+        environment = EnvironmentSpec.sleigh(sleigh_params, episode_seconds=seconds)
+    elif backend == "swimmer":
+        environment = EnvironmentSpec.swimmer(episode_seconds=seconds)
+    else:
+        raise ParameterError(f"backend must be sleigh or swimmer, got {backend!r}")
     specs = [EpisodeSpec(EVALUATION_SEED, float(u), theta_target) for u in targets]
     trajectories = rollout_episodes(networks["actor"], environment, specs, executor)
     traces = [trace_of(t, u, theta_target) for t, u in zip(trajectories, targets, strict=True)]
