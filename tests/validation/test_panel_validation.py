@@ -8,13 +8,22 @@ import numpy as np
 import pytest
 
 from kutta.analysis import analyse, cycle_shape
-from kutta.panel.swimmer import Swimmer, simulate_forced
+from kutta.panel import DEFAULT_PANELS
+from kutta.panel.swimmer import Swimmer, default_geometry, simulate_forced
 from kutta.validation import cases
+from kutta.validation.reference_cases import ALL_CASES, OPEN_CASES
 
 pytestmark = pytest.mark.slow
 
 
-@pytest.mark.parametrize("case", cases.CASES, ids=lambda c: c.__name__)
+def _marked(case: Callable[[bool], cases.CaseResult]) -> object:
+    reason = OPEN_CASES.get(case.__name__)
+    if reason is None:
+        return case
+    return pytest.param(case, marks=pytest.mark.xfail(reason=reason, strict=True))
+
+
+@pytest.mark.parametrize("case", [_marked(c) for c in ALL_CASES], ids=lambda c: c.__name__)
 def test_full_case_passes(case: Callable[[bool], cases.CaseResult]) -> None:
     result = case(False)
     assert result.passed, result.row()
@@ -23,7 +32,7 @@ def test_full_case_passes(case: Callable[[bool], cases.CaseResult]) -> None:
 def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
     run = simulate_forced(None, 1.0, 100.0)
     cycle = analyse(run.t, run.u, run.omega, 40.0)
-    # the paper's swimmer: u0 = 0.606 BL/s; the defaults give 0.64 (docs)
+    # the paper's swimmer: u0 = 0.606 BL/s; the defaults give 0.602 (docs)
     assert 0.3 < cycle.mean_u < 1.0
     assert 0.5 < cycle.omega_amplitude < 2.0
     assert abs(cycle.mean_omega) < 0.05
@@ -38,11 +47,17 @@ def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
 
 #: The paper's swimmer: u0 = 0.606 BL/s at A = 1.0, 1.90 at A = 1.2 (Fig. 3).
 PAPER_SPEEDS = {1.0: 0.606, 1.2: 1.90}
-#: The defaults give 0.636 and 1.742 (+5 %, -8 %; docs/panel-method.md): 10 % allowed.
-SPEED_TOLERANCE = 0.10
-#: Measured lags 130.7 deg (A = 1.0) and 116.2 deg (A = 1.2); the previous defaults'
-#: crescent lagged 140.5 and 127.6; an open figure-8 lags about 90.
+#: The defaults give 0.602 and 1.898 (-0.6 %, -0.1 %; docs/panel-method.md): the
+#: re-calibration's bar is 3 %.
+SPEED_TOLERANCE = 0.03
+#: Measured lags 130.8 deg (A = 1.0) and 120.5 deg (A = 1.2); the crescent of an earlier
+#: calibration lagged 140.5 and 127.6; an open figure-8 lags about 90.
 LARGEST_LAG = {1.0: 135.0, 1.2: 122.0}
+#: Converged free swimmer: doubling the panels or halving dt from the default resolution
+#: changes u0 by at most this (docs/convergence.md).
+RESOLUTION_CHANGE = 0.02
+#: Measured -2.2 % for halving dt at A = 1.0 (the near wake's first-order error).
+DT_OPEN = {1.0: "halving dt changes u0 by -2.2 % at A = 1.0 against the 2 % bar"}
 
 
 @pytest.mark.parametrize("amplitude", [1.0, 1.2])
@@ -56,6 +71,35 @@ def test_swimmer_speed_and_open_figure_eight_match_the_paper(amplitude: float) -
     half = np.array_split(deviation, 2)
     # u - u0 changes sign within each half stroke (u oscillates at twice the forcing)
     assert all(np.min(h) < 0.0 < np.max(h) for h in half)
+
+
+def _mean_speed(amplitude: float, panels: int = DEFAULT_PANELS, substeps: int = 1) -> float:
+    run = simulate_forced(
+        None, amplitude, 100.0, substeps=substeps, geometry=default_geometry(panels=panels)
+    )
+    return analyse(run.t, run.u, run.omega, 40.0).mean_u
+
+
+@pytest.mark.parametrize("amplitude", [1.0, 1.2])
+def test_doubling_the_panels_changes_the_speed_by_under_two_percent(amplitude: float) -> None:
+    default = _mean_speed(amplitude)
+    assert _mean_speed(amplitude, panels=2 * DEFAULT_PANELS) == pytest.approx(
+        default, rel=RESOLUTION_CHANGE
+    )
+
+
+@pytest.mark.parametrize(
+    "amplitude",
+    [
+        pytest.param(a, marks=pytest.mark.xfail(reason=DT_OPEN[a], strict=True))
+        if a in DT_OPEN
+        else a
+        for a in (1.0, 1.2)
+    ],
+)
+def test_halving_the_time_step_changes_the_speed_by_under_two_percent(amplitude: float) -> None:
+    default = _mean_speed(amplitude)
+    assert _mean_speed(amplitude, substeps=2) == pytest.approx(default, rel=RESOLUTION_CHANGE)
 
 
 @pytest.mark.parametrize("seed", [11, 12, 13])

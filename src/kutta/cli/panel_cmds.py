@@ -12,6 +12,7 @@ import typer
 from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError, SimulationError
+from kutta.panel import DEFAULT_PANELS
 
 
 @app.command()
@@ -22,20 +23,20 @@ def validate(
     json: Annotated[bool, typer.Option("--json", help="Print the table as JSON.")] = False,
 ) -> None:
     """Run the panel method's validation cases; exit non-zero if one fails."""
-    from kutta.validation.cases import CASES
+    from kutta.validation.reference_cases import ALL_CASES
 
     results = []
-    for case in CASES:
+    for case in ALL_CASES:
         started = time.perf_counter()
         result = case(quick)
         results.append((result, time.perf_counter() - started))
     if out is not None:
         from kutta.plotting.common import save_png
-        from kutta.plotting.validation import case_figure
+        from kutta.plotting.validation_extra import any_case_figure
 
         for result, _ in results:
             slug = result.name.replace(" ", "-").replace(",", "")
-            save_png(case_figure(result), out / f"{slug}.png")
+            save_png(any_case_figure(result), out / f"{slug}.png")
     if json:
         print_json([{**r.row(), "seconds": s} for r, s in results])
     else:
@@ -60,7 +61,7 @@ def swim(
     duration: Annotated[float, typer.Option(help="Simulated time [s].")] = 100.0,
     dt: Annotated[float, typer.Option(help="Control interval [s].")] = 0.1,
     substeps: Annotated[int, typer.Option(help="Solver steps per control interval.")] = 1,
-    panels: Annotated[int, typer.Option(help="Panels on the foil.")] = 100,
+    panels: Annotated[int, typer.Option(help="Panels on the foil.")] = DEFAULT_PANELS,
     foil: Annotated[str, typer.Option(help="naca0018 or joukowski.")] = "naca0018",
     snapshots: Annotated[int, typer.Option(help="Wake snapshots to keep.")] = 10,
     window: Annotated[float, typer.Option(help="Limit-cycle window at the end [s].")] = 40.0,

@@ -24,6 +24,7 @@ from kutta.envs.swimmer_env import SwimmerBackend, resolve_swimmer_params
 from kutta.envs.task import TaskConfig
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.errors import ParameterError
+from kutta.panel import DEFAULT_PANELS
 from kutta.panel.swimmer import FOILS, SwimmerParams
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
@@ -48,7 +49,7 @@ class EnvironmentSpec:
     task: TaskConfig = field(default_factory=TaskConfig)
     substeps: int = DEFAULT_SUBSTEPS
     foil: str = "naca0018"
-    panels: int = 100
+    panels: int = DEFAULT_PANELS
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, SleighParams | SwimmerParams):
@@ -76,7 +77,7 @@ class EnvironmentSpec:
         cls,
         params: SwimmerParams | str | os.PathLike[str] | None = None,
         foil: str = "naca0018",
-        panels: int = 100,
+        panels: int = DEFAULT_PANELS,
         substeps: int = 1,
         **task: Any,
     ) -> EnvironmentSpec:

@@ -16,6 +16,7 @@ from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import DEFAULT_TASK, TaskConfig
 from kutta.errors import ParameterError
+from kutta.panel import DEFAULT_PANELS
 from kutta.panel.swimmer import FOILS, Swimmer, SwimmerParams, default_geometry
 
 
@@ -41,7 +42,7 @@ class SwimmerBackend:
         batch_size: int,
         dt: float,
         foil: str = "naca0018",
-        panels: int = 100,
+        panels: int = DEFAULT_PANELS,
         substeps: int = 1,
     ) -> None:
         if foil not in FOILS:
@@ -108,7 +109,7 @@ class SwimmerEnv(SwimmingEnv):
         self,
         params: SwimmerParams | str | os.PathLike[str] | None = None,
         foil: str = "naca0018",
-        panels: int = 100,
+        panels: int = DEFAULT_PANELS,
         substeps: int = 1,
         u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
         dt: float = DEFAULT_TASK.dt,

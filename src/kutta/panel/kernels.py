@@ -22,6 +22,13 @@ import math
 import numba
 import numpy as np
 
+#: Where the Kutta condition hands over from equal TE speeds to the paper's equal TE
+#: pressures: the ratio of the pressure condition's grip on the flow around the TE to its
+#: dphi/dt term, |a0 b0 - aN bN| / (rate |Q0 - QN|) (kernels._kutta_root). Below the first
+#: value the equal-speed condition holds, above the second the equal-pressure one, blended
+#: smoothly in between. Measured: about 0.03 in the first steps from rest, 5-50 once the
+#: swimmer moves (so the paper's condition holds there exactly).
+KUTTA_BLEND = (0.5, 2.0)
 #: Terms of the far-field (multipole) expansion of the body's panels.
 MULTIPOLE_TERMS = 16
 #: A point farther than this many panel lengths from a panel's midpoint sees the panel
@@ -275,13 +282,53 @@ def _kutta_root(
     On those panels w = a + Gamma b, phi = p + Gamma q, the time derivative of phi is
     ``rate * phi - h`` (BDF2 or backward Euler, ``h`` the history part) and r = |v_b - U|^2;
     mode 1 solves p_0 = p_N (a quadratic in Gamma), mode 2 w_0 + w_N = 0. Of the
-    quadratic's two roots the physical one is the one continuous in time, nearest to the
-    ``previous`` step's circulation (the other is of order 1 / (rate b^2), far off for
-    small steps).
+    quadratic's two roots the physical one lets the flow leave the TE smoothly (w_0 + w_N
+    nearest 0); ``previous`` (the last step's circulation) is kept for diagnostics.
     """
     linear = -(a0 + an) / (b0 + bn)
     if mode == 2:
         return linear, False
+    pressure, fallback = _pressure_root(a0, an, b0, bn, q0, qn, p0, pn, h0, hn, r0, rn, rate)
+    if fallback:
+        return linear, True
+    # The equal-pressure condition controls the flow around the TE (w_0 = w_N, the mode of
+    # b) only through a0 b0 - an bn: near rest (the start) that vanishes beside the
+    # dphi/dt term, and equal pressures no longer mean a smooth flow off the TE. There the
+    # equal-speed condition, the pressure condition's small-speed limit, takes over.
+    ratio = abs(a0 * b0 - an * bn) / max(rate * abs(q0 - qn), 1e-300)
+    weight = _smoothstep((ratio - KUTTA_BLEND[0]) / (KUTTA_BLEND[1] - KUTTA_BLEND[0]))
+    if weight >= 1.0:
+        return pressure, False
+    return weight * pressure + (1.0 - weight) * linear, True
+
+
+@numba.njit(cache=True)
+def _smoothstep(x: float) -> float:
+    """0 below 0, 1 above 1, 3 x^2 - 2 x^3 between (continuous slope)."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+@numba.njit(cache=True)
+def _pressure_root(
+    a0: float,
+    an: float,
+    b0: float,
+    bn: float,
+    q0: float,
+    qn: float,
+    p0: float,
+    pn: float,
+    h0: float,
+    hn: float,
+    r0: float,
+    rn: float,
+    rate: float,
+) -> tuple[float, bool]:
+    """The root of p_0 = p_N (symbols: _kutta_root); True when it has no real root."""
     c2 = 0.5 * (b0 * b0 - bn * bn)
     c1 = rate * (q0 - qn) + a0 * b0 - an * bn
     c0 = rate * (p0 - pn) - (h0 - hn) + 0.5 * (a0 * a0 - an * an) - 0.5 * (r0 - rn)
@@ -289,12 +336,13 @@ def _kutta_root(
         return -c0 / c1, False
     disc = c1 * c1 - 4.0 * c2 * c0
     if disc < 0.0:
-        return linear, True
+        return 0.0, True
     q = -0.5 * (c1 + math.copysign(math.sqrt(disc), c1))
     if q == 0.0:
         return -c1 / (2.0 * c2), False
     first, second = q / c2, c0 / q
-    if abs(first - previous) <= abs(second - previous):
+    # the physical root lets the flow leave the TE smoothly: w_1 + w_N near 0
+    if abs(a0 + an + first * (b0 + bn)) <= abs(a0 + an + second * (b0 + bn)):
         return first, False
     return second, False
 
@@ -371,3 +419,41 @@ def evaluate_step(
         fy += pressure[i] * weights_force[i, 1]
         moment += pressure[i] * weights_moment[i]
     return circulation, fallback, w, phi, pressure, fx, fy, moment
+
+
+@numba.njit(cache=True)
+def inverse(matrix: np.ndarray) -> np.ndarray:
+    """(N, N) inverse of a square matrix by Gauss-Jordan elimination with partial pivoting.
+
+    Single-threaded and in a fixed order, so the result does not depend on how many BLAS
+    threads a process runs (a threaded LAPACK solve rounded differently in a pool worker
+    than in the main process at 200 panels). Raises ZeroDivisionError if singular.
+    """
+    n = matrix.shape[0]
+    work = matrix.copy()
+    out = np.eye(n)
+    for col in range(n):
+        pivot = col
+        for row in range(col + 1, n):
+            if abs(work[row, col]) > abs(work[pivot, col]):
+                pivot = row
+        if work[pivot, col] == 0.0:
+            raise ZeroDivisionError("singular matrix")
+        if pivot != col:
+            for k in range(n):
+                work[col, k], work[pivot, k] = work[pivot, k], work[col, k]
+                out[col, k], out[pivot, k] = out[pivot, k], out[col, k]
+        scale = 1.0 / work[col, col]
+        for k in range(n):
+            work[col, k] *= scale
+            out[col, k] *= scale
+        for row in range(n):
+            if row == col:
+                continue
+            factor = work[row, col]
+            if factor == 0.0:
+                continue
+            for k in range(n):
+                work[row, k] -= factor * work[col, k]
+                out[row, k] -= factor * out[col, k]
+    return out

@@ -37,7 +37,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
@@ -49,6 +48,9 @@ KUTTA_CONDITIONS = ("pressure", "velocity")
 #: Residual of the discrete Green identity allowed, relative to its largest term (invariant 2:
 #: the no-penetration data are imposed exactly; this checks the linear solve).
 PENETRATION_TOLERANCE = 1e-10
+#: Steps between two checks of that residual (it is round-off unless the solve is broken,
+#: and costs two N x N products: a tenth of a step at 200 panels).
+PENETRATION_CHECK_EVERY = 25
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,7 @@ class SolverOptions:
     guard_distance: float = 0.005
     shed_exclusion: float = 0.1
     min_shed_length: float = 0.005
-    max_shed_length: float = 0.25
+    max_shed_length: float = 1.0
     kutta: str = "pressure"
     far_field: float = 2.5
 
@@ -115,10 +117,9 @@ class BodySolver:
         self.cross_normal = mid[:, 0] * n[:, 1] - mid[:, 1] * n[:, 0]
         self.cross_tangent = mid[:, 0] * t[:, 1] - mid[:, 1] * t[:, 0]
         source, doublet = potentials.potential_matrices(self.nodes)
-        lu = scipy.linalg.lu_factor(0.5 * np.eye(self.count) + doublet)
         #: (N, N) (1/2 I + D)^-1 and (1/2 I + D)^-1 S, applied by single-threaded kernels.
-        self.inverse = np.ascontiguousarray(scipy.linalg.lu_solve(lu, np.eye(self.count)))
-        self.inverse_source = np.ascontiguousarray(self.inverse @ source)
+        self.inverse = kernels.inverse(0.5 * np.eye(self.count) + doublet)
+        self.inverse_source = kernels.matrix_columns(self.inverse, np.ascontiguousarray(source))
         self.source_potential, self.doublet_potential = source, doublet
         self.stencil = potentials.derivative_stencil(c.lengths)
         #: (3, N) normal / tangential components of unit body motions (u, v, omega).
@@ -296,11 +297,17 @@ class StepSystem:
         self.trial_wake = np.zeros((0, 2))
         self.trial_guarded = 0
 
-    def evaluate(self, velocity: np.ndarray) -> StepSolution:
-        """The flow and loads for body velocity (u, v, omega) [BL/s, BL/s, rad/s], body frame."""
-        vel = np.ascontiguousarray(velocity, dtype=np.float64)
+    def loads(self, velocity: np.ndarray) -> tuple[float, float, float]:
+        """(F_x, F_y, moment) on the body for body velocity (u, v, omega), body frame: what a
+        free body's iteration needs, without building the whole solution."""
+        result = self._kernel(np.ascontiguousarray(velocity, dtype=np.float64))
+        return float(result[5]), float(result[6]), float(result[7])
+
+    def _kernel(
+        self, vel: np.ndarray
+    ) -> tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, float, float, float]:
         body = self.body
-        circulation, fallback, w, phi, pressure, fx, fy, moment = kernels.evaluate_step(
+        return kernels.evaluate_step(
             vel,
             self.relative_basis,
             self.flow0,
@@ -318,6 +325,12 @@ class StepSystem:
             body.weights_moment,
             self.mode,
         )
+
+    def evaluate(self, velocity: np.ndarray) -> StepSolution:
+        """The flow and loads for body velocity (u, v, omega) [BL/s, BL/s, rad/s], body frame."""
+        vel = np.ascontiguousarray(velocity, dtype=np.float64)
+        body = self.body
+        circulation, fallback, w, phi, pressure, fx, fy, moment = self._kernel(vel)
         sheet = w - self.external_tangent + vel @ body.motion_tangent
         lengths = body.contour.lengths
         sheet += (circulation - float(sheet @ lengths)) / body.contour.perimeter
@@ -356,10 +369,16 @@ class StepSystem:
         return float(np.max(np.abs(lhs - rhs))) / scale
 
     def check(self, solution: StepSolution, velocity: np.ndarray, step: int) -> None:
-        """Raise SimulationError if the solution is non-finite or violates no-penetration."""
+        """Raise SimulationError if the solution is non-finite or violates no-penetration.
+
+        Finiteness is checked every step; the residual of the linear solve (two N x N
+        products) on step 1 and every PENETRATION_CHECK_EVERY steps.
+        """
         finite = np.all(np.isfinite(solution.pressure))
         if not (finite and math.isfinite(solution.bound_circulation)):
             raise SimulationError(f"step {step}: non-finite flow solution")
+        if step % PENETRATION_CHECK_EVERY != 1 % PENETRATION_CHECK_EVERY:
+            return
         residual = self.penetration_residual(solution, velocity)
         if not residual <= PENETRATION_TOLERANCE:
             raise SimulationError(

@@ -36,10 +36,10 @@ import numpy as np
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
 from kutta.frames import rotation, to_world
-from kutta.panel import geometry
+from kutta.panel import DEFAULT_PANELS, geometry
 from kutta.panel.flow import UnsteadyFlow, adams_bashforth
 from kutta.panel.geometry import Contour
-from kutta.panel.solver import BodySolver, SolverOptions, StepSolution, StepSystem
+from kutta.panel.solver import BodySolver, SolverOptions, StepSystem
 
 #: Foil shapes selectable by name.
 FOILS = ("naca0018", "joukowski")
@@ -52,7 +52,7 @@ _FRESH_JACOBIAN = 8
 _MAX_HALVINGS = 3
 
 
-def default_geometry(foil: str = "naca0018", panels: int = 100) -> Contour:
+def default_geometry(foil: str = "naca0018", panels: int = DEFAULT_PANELS) -> Contour:
     """The swimmer's foil in its chord frame: NACA 0018, or a 12 %-thick Joukowski foil."""
     if foil == "naca0018":
         return geometry.naca_symmetric(0.18, panels)
@@ -83,8 +83,8 @@ class SwimmerParams:
     """
 
     mass: float = 0.4
-    inertia: float = 1.0
-    damping_u: float = 0.035
+    inertia: float = 1.15
+    damping_u: float = 0.0258
     damping_v: float = 0.1
     damping_omega: float = 0.05
     density: float = 1.0
@@ -339,16 +339,17 @@ class Swimmer:
 
     def _residual(
         self, system: StepSystem, velocity: np.ndarray, tau: float, rate: float, history: np.ndarray
-    ) -> tuple[np.ndarray, StepSolution]:
-        solution = system.evaluate(velocity)
+    ) -> np.ndarray:
+        """(3,) residual of the body's equations (BDF2 in the velocity) at ``velocity``."""
+        fx, fy, moment = system.loads(velocity)
         u, v, w = velocity
         m = self.params.mass
         residual = self._mass_diagonal * (rate * velocity - history)
         residual += self._damping_diagonal * velocity
-        residual[0] -= m * w * v + solution.force[0]
-        residual[1] += m * w * u - solution.force[1]
-        residual[2] -= solution.moment + tau
-        return residual, solution
+        residual[0] -= m * w * v + fx
+        residual[1] += m * w * u - fy
+        residual[2] -= moment + tau
+        return np.asarray(residual)
 
     def _fd_jacobian(
         self,
@@ -364,7 +365,7 @@ class Swimmer:
             shifted = velocity.copy()
             delta = _FD_STEP * max(1.0, abs(velocity[k]))
             shifted[k] += delta
-            jac[:, k] = (self._residual(system, shifted, tau, rate, history)[0] - base) / delta
+            jac[:, k] = (self._residual(system, shifted, tau, rate, history) - base) / delta
         return jac
 
     def _attempt(self, tau: float, h: float) -> None:
@@ -382,7 +383,7 @@ class Swimmer:
         correction_size = math.inf
         last: tuple[np.ndarray, np.ndarray] | None = None
         for iteration in range(self.params.max_iterations):
-            residual, solution = self._residual(system, velocity, tau, rate, history)
+            residual = self._residual(system, velocity, tau, rate, history)
             self.iterations += 1
             if jacobian is None or iteration == _FRESH_JACOBIAN:
                 jacobian = self._fd_jacobian(system, velocity, residual, tau, rate, history)
@@ -403,6 +404,7 @@ class Swimmer:
             )
         if not math.isfinite(correction_size):
             raise SimulationError(f"step {step}: non-finite residual in the body equations")
+        solution = system.evaluate(velocity)
         system.check(solution, velocity, step)
         last_rate = self._pose_rate()
         self.flow.commit(system, solution, position, heading, np.zeros(2), velocity)

@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from kutta.plotting.validation import summary_figure
+from kutta.plotting.validation import case_figure, summary_figure
 from kutta.validation.cases import CaseResult
 
 #: Entry labels, in the cases' column order.
@@ -88,3 +88,12 @@ def reference_case_figure(result: CaseResult) -> Figure:
     if "relative_error" in a or "joukowski_error" in a:
         return added_mass_convergence_figure(result)
     return summary_figure(result)
+
+
+def any_case_figure(result: CaseResult) -> Figure:
+    """The figure of any validation case: the reference layouts here, the others'
+    from :func:`kutta.plotting.validation.case_figure`."""
+    a = result.arrays
+    if "reduced_frequency" in a or "relative_error" in a or "joukowski_error" in a:
+        return reference_case_figure(result)
+    return case_figure(result)

@@ -317,14 +317,14 @@ def momentum(quick: bool = False) -> CaseResult:
     panels = 100 if quick else 400
     worst = momentum_drift(panels, 50 if quick else 100)
     # Kelvin-consistent impulse (loads.bound_impulse); measured 2.0 % over 10 s at 400
-    # panels and 5.0 % over 5 s at 100 panels, dt = 0.1 (the earlier solver: 4.8 % and
+    # panels and 2.9 % over 5 s at 100 panels, dt = 0.1 (the earlier solver: 4.8 % and
     # 7.8 %; the error is mostly the time step's: docs/convergence.md, "Momentum")
     return CaseResult(
         "momentum",
         worst,
         0.0,
         worst,
-        0.06 if quick else 0.03,
+        0.04 if quick else 0.03,
         f"max |P_body + P_fluid| / max |P_body|, {panels} panels",
         {},
     )

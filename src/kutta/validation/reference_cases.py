@@ -22,7 +22,7 @@ from kutta.panel.loads import added_mass
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
 from kutta.panel.solver import BodySolver
 from kutta.validation import references
-from kutta.validation.cases import CaseResult
+from kutta.validation.cases import CASES, CaseResult
 
 #: The paper-like Joukowski foil (12 % thick), as in cases.joukowski_lift.
 JOUKOWSKI_A, JOUKOWSKI_ZETA_C = 1.0, -0.10202
@@ -221,8 +221,8 @@ def added_mass_order(quick: bool = False) -> CaseResult:
 #: Theodorsen's plate is approached by the 2 % NACA foil of cases.wagner (thinner foils
 #: are harder on the panels: 1 % at 120-160 panels measured 0.6-1.6 deg further off).
 THIN_THICKNESS = 0.02
-#: Panels of the thin foil (full, quick).
-THIN_PANELS, THIN_PANELS_QUICK = 160, 120
+#: Panels of the thin foil (full, quick: the same, so that the quick case checks the same bar).
+THIN_PANELS, THIN_PANELS_QUICK = 160, 160
 #: Small amplitudes, so that linear theory applies: heave h/c and pitch [rad].
 HEAVE_AMPLITUDE = 0.01
 PITCH_AMPLITUDE = math.radians(1.0)
@@ -373,7 +373,7 @@ def theodorsen_pitch(quick: bool = False) -> CaseResult:
     return _theodorsen_case("pitch", quick)
 
 
-#: Every reference case, in the order ``kutta validate`` would run them.
+#: Every reference case, in the order ``kutta validate`` runs them.
 REFERENCE_CASES: tuple[Callable[[bool], CaseResult], ...] = (
     joukowski_added_mass,
     naca0018_added_mass_reference,
@@ -381,3 +381,13 @@ REFERENCE_CASES: tuple[Callable[[bool], CaseResult], ...] = (
     theodorsen_heave,
     theodorsen_pitch,
 )
+#: The cases whose bar the solver does not meet yet, each with the measurement (the cusped
+#: trailing edge of the Joukowski foil converges at order 1.4-1.6 in the panel count;
+#: docs/panel-method.md, "Added mass"). ``kutta validate`` runs and reports them like the
+#: others; the quick test expects them to fail, so that meeting the bar is noticed.
+OPEN_CASES: dict[str, str] = {
+    "joukowski_added_mass": "m66 +0.59 % at 200 panels against the 0.5 % bar",
+    "added_mass_order": "the Joukowski foil's m66 converges at order 1.37 against 1.8",
+}
+#: Every case ``kutta validate`` runs: the classic ones, then the reference ones.
+ALL_CASES: tuple[Callable[[bool], CaseResult], ...] = CASES + REFERENCE_CASES
