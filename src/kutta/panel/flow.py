@@ -54,6 +54,8 @@ class FlowState:
         bound_circulation: [BL^2/s]; potential, previous_potential: (N,) phi at the last
             two steps (previous None after a reset).
         time: [s]; last_dt, previous_dt: sizes of the last two steps [s]; steps: count.
+        shed_speed: speed of the last shed vortex relative to the body [BL/s] (None after
+            a reset); kutta_fallbacks: steps that used the equal-speed condition.
     """
 
     positions: np.ndarray
@@ -67,6 +69,8 @@ class FlowState:
     last_dt: float
     previous_dt: float
     steps: int
+    shed_speed: float | None
+    kutta_fallbacks: int
 
 
 def wake_on_body(
@@ -145,6 +149,8 @@ class UnsteadyFlow:
             last_dt=self.last_dt,
             previous_dt=self.previous_dt,
             steps=self.steps,
+            shed_speed=self.shed_speed,
+            kutta_fallbacks=self.kutta_fallbacks,
         )
 
     def moved_wake(self, dt: float) -> np.ndarray:
