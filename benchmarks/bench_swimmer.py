@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import time
 
-from kutta.panel import geometry
+from kutta.panel import DEFAULT_PANELS, geometry
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
 from kutta.panel.swimmer import Swimmer, default_geometry, simulate_forced
 
@@ -23,7 +23,8 @@ def _warm_up() -> float:
 
 
 def trajectory_seconds(repeats: int = 3) -> list[float]:
-    """Wall seconds of 100 s free-swimming trajectories (1000 steps of 0.1 s, 100 panels)."""
+    """Wall seconds of 100 s free-swimming trajectories at the default resolution (1000 steps of
+    0.1 s, DEFAULT_PANELS panels)."""
     return [simulate_forced(None, 1.0, 100.0).wall_seconds for _ in range(repeats)]
 
 
@@ -56,7 +57,10 @@ def main() -> None:
     warm = _warm_up()
     print(f"numba warm-up (compile or cache load): {warm:.2f} s")
     runs = trajectory_seconds()
-    print("\n100 s free-swimming trajectory (1000 steps of 0.1 s, 100 panels, full wake)")
+    print(
+        f"\n100 s free-swimming trajectory (1000 steps of 0.1 s, {DEFAULT_PANELS} panels, "
+        "full wake)"
+    )
     print(f"  seconds: {', '.join(f'{r:.3f}' for r in runs)}  (best {min(runs):.3f}; paper 329 s)")
     print("\nseconds per step against wake size M and panel count N")
     print(f"  {'N':>5} {'M':>6} {'ms/step':>9}")

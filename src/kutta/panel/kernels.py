@@ -260,35 +260,20 @@ def guard_points(
 
 
 @numba.njit(cache=True)
-def _kutta_root(
-    a0: float,
-    an: float,
-    b0: float,
-    bn: float,
-    q0: float,
-    qn: float,
-    p0: float,
-    pn: float,
-    h0: float,
-    hn: float,
-    r0: float,
-    rn: float,
-    rate: float,
-    previous: float,
-    mode: int,
-) -> tuple[float, bool]:
+def _kutta_root(edge: np.ndarray, rate: float, mode: int) -> tuple[float, bool]:
     """Bound circulation from the Kutta condition at the TE panels 0 and N - 1.
 
-    On those panels w = a + Gamma b, phi = p + Gamma q, the time derivative of phi is
-    ``rate * phi - h`` (BDF2 or backward Euler, ``h`` the history part) and r = |v_b - U|^2;
-    mode 1 solves p_0 = p_N (a quadratic in Gamma), mode 2 w_0 + w_N = 0. Of the
-    quadratic's two roots the physical one lets the flow leave the TE smoothly (w_0 + w_N
-    nearest 0); ``previous`` (the last step's circulation) is kept for diagnostics.
+    ``edge`` (2, 6) holds, for panel 0 and panel N - 1, (a, b, q, p, h, r): on those panels
+    w = a + Gamma b, phi = p + Gamma q, the time derivative of phi is ``rate * phi - h``
+    (BDF2 or backward Euler, ``h`` the history part) and r = |v_b - U|^2. Mode 1 solves
+    p_0 = p_N (a quadratic in Gamma), mode 2 w_0 + w_N = 0.
     """
+    a0, b0, q0 = edge[0, 0], edge[0, 1], edge[0, 2]
+    an, bn, qn = edge[1, 0], edge[1, 1], edge[1, 2]
     linear = -(a0 + an) / (b0 + bn)
     if mode == 2:
         return linear, False
-    pressure, fallback = _pressure_root(a0, an, b0, bn, q0, qn, p0, pn, h0, hn, r0, rn, rate)
+    pressure, fallback = _pressure_root(edge, rate)
     if fallback:
         return linear, True
     # The equal-pressure condition controls the flow around the TE (w_0 = w_N, the mode of
@@ -313,22 +298,10 @@ def _smoothstep(x: float) -> float:
 
 
 @numba.njit(cache=True)
-def _pressure_root(
-    a0: float,
-    an: float,
-    b0: float,
-    bn: float,
-    q0: float,
-    qn: float,
-    p0: float,
-    pn: float,
-    h0: float,
-    hn: float,
-    r0: float,
-    rn: float,
-    rate: float,
-) -> tuple[float, bool]:
+def _pressure_root(edge: np.ndarray, rate: float) -> tuple[float, bool]:
     """The root of p_0 = p_N (symbols: _kutta_root); True when it has no real root."""
+    a0, b0, q0, p0, h0, r0 = edge[0]
+    an, bn, qn, pn, hn, rn = edge[1]
     c2 = 0.5 * (b0 * b0 - bn * bn)
     c1 = rate * (q0 - qn) + a0 * b0 - an * bn
     c0 = rate * (p0 - pn) - (h0 - hn) + 0.5 * (a0 * a0 - an * an) - 0.5 * (r0 - rn)
@@ -358,7 +331,6 @@ def evaluate_step(
     potential1: np.ndarray,
     history: np.ndarray,
     rate: float,
-    previous_circulation: float,
     midpoints: np.ndarray,
     stream: np.ndarray,
     density: float,
@@ -390,23 +362,12 @@ def evaluate_step(
         r[i] = rx * rx + ry * ry
     circulation, fallback = 0.0, False
     if mode != 0:
-        circulation, fallback = _kutta_root(
-            a[0],
-            a[n - 1],
-            flow1[0],
-            flow1[n - 1],
-            potential1[0],
-            potential1[n - 1],
-            p[0],
-            p[n - 1],
-            history[0],
-            history[n - 1],
-            r[0],
-            r[n - 1],
-            rate,
-            previous_circulation,
-            mode,
-        )
+        edge = np.empty((2, 6))
+        for row, index in enumerate((0, n - 1)):
+            edge[row, 0], edge[row, 1] = a[index], flow1[index]
+            edge[row, 2], edge[row, 3] = potential1[index], p[index]
+            edge[row, 4], edge[row, 5] = history[index], r[index]
+        circulation, fallback = _kutta_root(edge, rate, mode)
     w = np.empty(n)
     phi = np.empty(n)
     pressure = np.empty(n)

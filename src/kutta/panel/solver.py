@@ -317,7 +317,6 @@ class StepSystem:
             self.body1,
             self.history.history,
             self.history.rate,
-            self.previous_bound,
             body.midpoints,
             self.stream_body,
             body.options.density,

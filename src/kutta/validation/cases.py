@@ -63,6 +63,19 @@ def _relative(value: float, reference: float) -> float:
     return (value - reference) / reference
 
 
+def relative_case(
+    name: str,
+    value: float,
+    reference: float,
+    tolerance: float,
+    description: str,
+    arrays: dict[str, np.ndarray] | None = None,
+) -> CaseResult:
+    """A case whose error is the relative one, (value - reference) / reference."""
+    error = _relative(value, reference)
+    return CaseResult(name, value, reference, error, tolerance, description, arrays or {})
+
+
 def karman_trefftz_lift(quick: bool = False) -> CaseResult:
     """Steady CL (pressure) of a Karman-Trefftz foil at 5 deg against 8 pi a sin(alpha)/c."""
     panels = 200 if quick else 400
@@ -71,15 +84,8 @@ def karman_trefftz_lift(quick: bool = False) -> CaseResult:
     exact = foil.exact_lift_coefficient(ALPHA)
     # finite TE angle: converges fast, 0.14 % low at 400 panels, 0.3 % at 200
     tolerance = 0.005 if quick else 0.003
-    return CaseResult(
-        "karman-trefftz CL",
-        flow.lift_coefficient,
-        exact,
-        _relative(flow.lift_coefficient, exact),
-        tolerance,
-        f"steady, {panels} panels, pressure lift",
-        {},
-    )
+    description = f"steady, {panels} panels, pressure lift"
+    return relative_case("karman-trefftz CL", flow.lift_coefficient, exact, tolerance, description)
 
 
 def joukowski_exact_cp(
@@ -118,15 +124,9 @@ def joukowski_lift(quick: bool = False) -> CaseResult:
         "x_exact": x_exact,
         "cp_exact": cp_exact,
     }
-    return CaseResult(
-        "joukowski CL",
-        flow.circulation_lift_coefficient,
-        exact,
-        _relative(flow.circulation_lift_coefficient, exact),
-        tolerance,
-        f"steady, {panels} panels, Kutta-Joukowski lift",
-        arrays,
-    )
+    description = f"steady, {panels} panels, Kutta-Joukowski lift"
+    lift = flow.circulation_lift_coefficient
+    return relative_case("joukowski CL", lift, exact, tolerance, description, arrays)
 
 
 def naca0018_lift(quick: bool = False) -> CaseResult:
@@ -134,14 +134,8 @@ def naca0018_lift(quick: bool = False) -> CaseResult:
     panels = 200 if quick else 400
     flow = steady_flow(BodySolver(geometry.naca_symmetric(0.18, panels)), ALPHA)
     # the reference is quoted to 3 digits: 0.5 % covers it and the panel count
-    return CaseResult(
-        "naca0018 CL",
-        flow.lift_coefficient,
-        NACA0018_CL,
-        _relative(flow.lift_coefficient, NACA0018_CL),
-        0.005,
-        f"steady, {panels} panels",
-        {},
+    return relative_case(
+        "naca0018 CL", flow.lift_coefficient, NACA0018_CL, 0.005, f"steady, {panels} panels"
     )
 
 
@@ -150,14 +144,13 @@ def pressure_against_circulation(quick: bool = False) -> CaseResult:
     panels = 200 if quick else 400
     flow = steady_flow(BodySolver(geometry.naca_symmetric(0.18, panels)), ALPHA)
     # VALIDATION.md: the two should agree within about 0.5 %
-    return CaseResult(
+    kutta_joukowski = flow.circulation_lift_coefficient
+    return relative_case(
         "pressure vs KJ",
         flow.lift_coefficient,
-        flow.circulation_lift_coefficient,
-        _relative(flow.lift_coefficient, flow.circulation_lift_coefficient),
+        kutta_joukowski,
         0.005,
         f"NACA 0018, {panels} panels",
-        {},
     )
 
 

@@ -83,6 +83,27 @@ def _worst(errors: np.ndarray) -> int:
     return int(np.argmax(np.abs(errors)))
 
 
+def _worst_entry_case(
+    name: str,
+    values: np.ndarray,
+    reference: np.ndarray,
+    errors: np.ndarray,
+    description: str,
+    arrays: dict[str, np.ndarray],
+) -> CaseResult:
+    """The case of the worst of four added-mass entries: (4,) values, reference, errors."""
+    worst = _worst(errors)
+    return CaseResult(
+        name.format(entry=ENTRY_NAMES[worst]),
+        float(values[worst]),
+        float(reference[worst]),
+        float(errors[worst]),
+        ADDED_MASS_TOLERANCE,
+        description,
+        arrays,
+    )
+
+
 def joukowski_added_mass(quick: bool = False) -> CaseResult:
     """kutta's added mass of the 12 % Joukowski foil about its centroid against the exact."""
     counts = (100, 200) if quick else (100, 200, 400)
@@ -91,7 +112,6 @@ def joukowski_added_mass(quick: bool = False) -> CaseResult:
     errors = _relative_errors(values, exact)
     level = counts.index(JOUKOWSKI_BAR_PANELS)
     bar = errors[level]
-    worst = _worst(bar)
     listed = ", ".join(f"{n} {100 * e:+.2f} %" for n, e in zip(ENTRY_NAMES, bar, strict=True))
     arrays = {
         "panels": np.array(counts),
@@ -104,15 +124,7 @@ def joukowski_added_mass(quick: bool = False) -> CaseResult:
         f"{JOUKOWSKI_BAR_PANELS} panels ({listed})"
     )
     # the bar the solver must meet at 200 panels, every entry
-    return CaseResult(
-        f"joukowski {ENTRY_NAMES[worst]}",
-        float(values[level, worst]),
-        float(exact[worst]),
-        float(bar[worst]),
-        ADDED_MASS_TOLERANCE,
-        description,
-        arrays,
-    )
+    return _worst_entry_case("joukowski {entry}", values[level], exact, bar, description, arrays)
 
 
 def richardson(values: np.ndarray, ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
@@ -146,7 +158,6 @@ def naca0018_added_mass_reference(quick: bool = False) -> CaseResult:
     errors = _relative_errors(values, reference)
     level = counts.index(DEFAULT_PANELS)
     default = errors[level]
-    worst = _worst(default)
     listed = ", ".join(
         f"{n} {100 * e:+.2f} % (p {p:.2f})"
         for n, e, p in zip(ENTRY_NAMES, default, orders[-1], strict=True)
@@ -163,15 +174,8 @@ def naca0018_added_mass_reference(quick: bool = False) -> CaseResult:
         f"{list(counts[-3:])} with observed order p: {listed}"
     )
     # the translational bar of the ellipse case, for every entry at the default resolution
-    return CaseResult(
-        f"naca0018 {ENTRY_NAMES[worst]} (Richardson)",
-        float(values[level, worst]),
-        float(reference[worst]),
-        float(default[worst]),
-        ADDED_MASS_TOLERANCE,
-        description,
-        arrays,
-    )
+    name = "naca0018 {entry} (Richardson)"
+    return _worst_entry_case(name, values[level], reference, default, description, arrays)
 
 
 def fitted_order(counts: tuple[int, ...], errors: np.ndarray) -> np.ndarray:
