@@ -19,6 +19,7 @@ smaller dt) from exactly the state before it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -99,6 +100,17 @@ def wake_on_body(
     return velocity, potential
 
 
+#: The FlowState fields that are attributes of UnsteadyFlow of the same name.
+_CARRIED = tuple(
+    name for name in FlowState.__dataclass_fields__ if name not in ("positions", "circulations")
+)
+
+
+def _copied(value: Any) -> Any:
+    """A copy of an array attribute; other values as they are."""
+    return value.copy() if isinstance(value, np.ndarray) else value
+
+
 class UnsteadyFlow:
     """Flow state around one body: the wake (world frame), potentials and circulation.
 
@@ -136,21 +148,11 @@ class UnsteadyFlow:
 
     def state(self) -> FlowState:
         """A copy of the state that the next steps depend on."""
-        prev = self.previous_potential
+        carried = {name: _copied(getattr(self, name)) for name in _CARRIED}
         return FlowState(
             positions=self.wake.positions.copy(),
             circulations=self.wake.circulations.copy(),
-            rates=self.rates.copy(),
-            previous_rates=None if self.previous_rates is None else self.previous_rates.copy(),
-            bound_circulation=self.bound_circulation,
-            potential=self.potential.copy(),
-            previous_potential=None if prev is None else prev.copy(),
-            time=self.time,
-            last_dt=self.last_dt,
-            previous_dt=self.previous_dt,
-            steps=self.steps,
-            shed_speed=self.shed_speed,
-            kutta_fallbacks=self.kutta_fallbacks,
+            **carried,
         )
 
     def moved_wake(self, dt: float) -> np.ndarray:

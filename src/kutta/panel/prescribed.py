@@ -125,7 +125,8 @@ def simulate_prescribed(
     stream = np.array([motion.free_stream, 0.0])
     u_ref = motion.free_stream if motion.free_stream > 0.0 else 1.0
     dynamic = 0.5 * body.options.density * u_ref**2
-    out = {k: np.empty(steps) for k in ("t", "cl", "ct", "cm", "gb", "gt")}
+    names = ("time", "lift_coefficient", "thrust_coefficient", "moment_coefficient")
+    out = {name: np.empty(steps) for name in (*names, "bound_circulation", "total_circulation")}
     forces = np.empty((steps, 2))
     for k in range(steps):
         t = (k + 1) * dt
@@ -135,23 +136,17 @@ def simulate_prescribed(
         solution = system.evaluate(velocity)
         system.check(solution, velocity, k + 1)
         flow.commit(system, solution, position, heading, stream, velocity)
-        force = rotation(heading) @ solution.force
-        forces[k] = force
-        out["t"][k] = t
-        out["cl"][k] = force[1] / dynamic
-        out["ct"][k] = -force[0] / dynamic
-        out["cm"][k] = solution.moment / dynamic
-        out["gb"][k] = flow.bound_circulation
-        out["gt"][k] = flow.total_circulation
+        forces[k] = rotation(heading) @ solution.force
+        coefficients = (forces[k, 1], -forces[k, 0], solution.moment)
+        for name, value in zip(names, (t, *(c / dynamic for c in coefficients)), strict=True):
+            out[name][k] = value
+        out["bound_circulation"][k] = flow.bound_circulation
+        out["total_circulation"][k] = flow.total_circulation
+    wake = flow.wake
     return PrescribedResult(
-        time=out["t"],
-        lift_coefficient=out["cl"],
-        thrust_coefficient=out["ct"],
-        moment_coefficient=out["cm"],
+        **out,
         force_world=forces,
-        bound_circulation=out["gb"],
-        total_circulation=out["gt"],
-        wake_positions=flow.wake.positions.copy(),
-        wake_circulations=flow.wake.circulations.copy(),
+        wake_positions=wake.positions.copy(),
+        wake_circulations=wake.circulations.copy(),
         reference_speed=u_ref,
     )
