@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import gymnasium
 
-#: Control steps per episode: 100 s at the paper's 0.1 s control interval.
-DEFAULT_EPISODE_STEPS = 1000
-
 
 def register_envs() -> None:
     """Register ``kutta/Sleigh-v0`` and ``kutta/Swimmer-v0`` (idempotent)."""
