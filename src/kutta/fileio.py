@@ -1,4 +1,5 @@
-"""Atomic file writes: a reader never sees a half-written file, a killed writer leaves none.
+"""Atomic file writes (a reader never sees a half-written file, a killed writer leaves none)
+and the one reader of kutta's TOML files.
 
 Each writer writes to a temporary file in the destination's directory, flushes it to disk
 and renames it over the destination, which is atomic on POSIX file systems.
@@ -11,11 +12,14 @@ import io
 import json
 import os
 import tempfile
+import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+
+from kutta.errors import ParameterError
 
 
 @contextlib.contextmanager
@@ -71,3 +75,32 @@ def load_npz(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """Load every array of an ``.npz`` file into memory, refusing pickled objects."""
     with np.load(path, allow_pickle=False) as data:
         return {key: data[key] for key in data.files}
+
+
+def read_toml(path: str | os.PathLike[str], description: str) -> dict[str, Any]:
+    """The TOML document at ``path`` as a dictionary.
+
+    Raises ParameterError if the file does not exist (``"<description> <path> does not
+    exist"``) or is not valid UTF-8 TOML.
+    """
+    file = Path(path)
+    try:
+        return tomllib.loads(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"{description} {file} does not exist") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
+
+
+def read_toml_table(
+    path: str | os.PathLike[str], table: str, description: str, contents: str
+) -> dict[str, Any]:
+    """The ``[table]`` table of the TOML file at ``path`` (see :func:`read_toml`).
+
+    Raises ParameterError ``"<path>: expected a [table] table <contents>"`` if the file
+    has no such table.
+    """
+    values = read_toml(path, description).get(table)
+    if not isinstance(values, dict):
+        raise ParameterError(f"{Path(path)}: expected a [{table}] table {contents}")
+    return values

@@ -29,6 +29,7 @@ from kutta.agents.pretrain import PretrainSettings
 from kutta.envs.spec import BACKENDS, EnvironmentSpec
 from kutta.envs.task import TaskConfig
 from kutta.errors import ParameterError
+from kutta.fileio import read_toml
 from kutta.sleigh import DEFAULT_SUBSTEPS
 
 #: Names of the stages ``kutta train`` runs.
@@ -316,12 +317,7 @@ def load_config(
         _set_dotted(document, key, value)
     if path is not None:
         file = Path(path)
-        try:
-            from_file = tomllib.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"config file {file} does not exist") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
+        from_file = read_toml(file, "config file")
         if from_file.get("stage", stage) != stage:
             raise ParameterError(f"{file} is a {from_file['stage']!r} config, not {stage!r}")
         document = _merge(document, from_file)

@@ -26,15 +26,14 @@ from __future__ import annotations
 import math
 import os
 import time as clock
-import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
+from kutta.fileio import read_toml_table
 from kutta.frames import rotation, to_world
 from kutta.panel import geometry
 from kutta.panel.flow import UnsteadyFlow, adams_bashforth
@@ -119,20 +118,13 @@ class SwimmerParams:
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> SwimmerParams:
         """Read parameters from the ``[swimmer]`` table of a TOML file (field names as keys)."""
-        file = Path(path)
-        try:
-            document = tomllib.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"swimmer parameter file {file} does not exist") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
-        table = document.get("swimmer")
-        if not isinstance(table, dict):
-            raise ParameterError(f"{file}: expected a [swimmer] table of SwimmerParams fields")
+        table = read_toml_table(
+            path, "swimmer", "swimmer parameter file", "of SwimmerParams fields"
+        )
         try:
             return cls(**table)
         except TypeError as error:
-            raise ParameterError(f"{file}: {error}") from None
+            raise ParameterError(f"{os.fspath(path)}: {error}") from None
 
 
 def _copy(array: np.ndarray | None) -> np.ndarray | None:

@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from kutta import checks
 from kutta.errors import ParameterError
+from kutta.fileio import read_toml_table
 
 #: Names accepted by :meth:`SleighParams.preset` and by the environments' ``params``.
 PRESET_NAMES = ("low-speed", "high-speed")
@@ -120,17 +120,8 @@ class SleighParams:
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> SleighParams:
         """Read parameters from the ``[sleigh]`` table of a TOML file (see :meth:`to_toml`)."""
-        file = Path(path)
-        try:
-            document = tomllib.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"sleigh parameter file {file} does not exist") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise ParameterError(f"{file}: not a valid TOML file ({error})") from None
-        table = document.get("sleigh")
-        if not isinstance(table, dict):
-            raise ParameterError(f"{file}: expected a [sleigh] table with the five parameters")
-        return cls.from_mapping(table, source=str(file))
+        table = read_toml_table(path, "sleigh", "sleigh parameter file", "with the five parameters")
+        return cls.from_mapping(table, source=str(Path(path)))
 
     def to_toml(self) -> str:
         """The parameters as a TOML document with a ``[sleigh]`` table."""
