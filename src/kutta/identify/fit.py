@@ -33,7 +33,13 @@ from kutta import checks
 from kutta.analysis import analyse
 from kutta.errors import ParameterError, SimulationError
 from kutta.identify.dataset import TransitionDataset
-from kutta.sleigh import DEFAULT_SUBSTEPS, STATE_SIZE, SleighParams, advance
+from kutta.sleigh import (
+    DEFAULT_SUBSTEPS,
+    STATE_SIZE,
+    SleighParams,
+    advance,
+    reduced_velocity_derivative,
+)
 
 #: One-step maps the fit offers (see the module docstring).
 METHODS = ("step", "euler")
@@ -137,10 +143,8 @@ def one_step(
         substeps: RK4 substeps of the ``"step"`` map.
     """
     if method == "euler":
-        b = params.constraint_distance
-        u, omega = state[:, 0], state[:, 1]
-        du = b * omega**2 - (params.damping_u / params.mass) * u
-        domega = (torque - params.mass * b * omega * u) / params.effective_inertia
+        undamped = dataclasses.replace(params, damping_omega=0.0)
+        du, domega = reduced_velocity_derivative(undamped, state[:, 0], state[:, 1], torque)
         return state + dt * np.stack([du, domega], axis=1)
     full = np.zeros((state.shape[0], STATE_SIZE))
     full[:, :2] = state

@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from kutta.errors import ParameterError
-from kutta.sleigh.dynamics import STATE_SIZE
+from kutta.sleigh.dynamics import STATE_SIZE, Coefficients, equation_coefficients, rates
 from kutta.sleigh.params import SleighParams
 
 #: RK4 substeps per 0.1 s control interval by default: h = 0.01, global error ~1e-9.
@@ -26,46 +26,31 @@ DEFAULT_SUBSTEPS = 10
 
 
 @numba.njit(cache=True, inline="always")
-def _derivative(
+def _stage(
     u: float,
-    w: float,
-    th: float,
-    tau: float,
-    b: float,
-    cu_m: float,
-    mb: float,
-    cw: float,
-    inv_j: float,
+    omega: float,
+    theta: float,
+    slope: tuple[float, float, float, float, float],
+    step: float,
+    torque: float,
+    coefficients: Coefficients,
 ) -> tuple[float, float, float, float, float]:
-    """Eqs. (6)-(10) for one sleigh; symbols as in the paper (w = omega, j = I + m b^2)."""
-    c = math.cos(th)
-    s = math.sin(th)
-    return (
-        b * w * w - cu_m * u,
-        (tau - mb * w * u - cw * w) * inv_j,
-        u * c - w * b * s,
-        u * s + w * b * c,
-        w,
+    """Rates at ``(u, omega, theta) + step * slope``: one RK4 stage (x, y do not enter)."""
+    return rates(
+        u + step * slope[0], omega + step * slope[1], theta + step * slope[4], torque, coefficients
     )
 
 
 @numba.njit(cache=True)
 def _advance_kernel(
-    state: np.ndarray,
-    torque_nodes: np.ndarray,
-    h: float,
-    substeps: int,
-    b: float,
-    cu_m: float,
-    mb: float,
-    cw: float,
-    inv_j: float,
+    state: np.ndarray, torque_nodes: np.ndarray, h: float, substeps: int, coefficients: Coefficients
 ) -> np.ndarray:
     """RK4 over ``substeps`` steps of ``h``; torque_nodes is (B, 1) held or (B, 2 n + 1)."""
     out = state.copy()
-    batch = state.shape[0]
     held = torque_nodes.shape[1] == 1
-    for i in range(batch):
+    half = 0.5 * h
+    sixth = h / 6.0
+    for i in range(state.shape[0]):
         u, w, x, y, th = out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4]
         for k in range(substeps):
             if held:
@@ -74,36 +59,15 @@ def _advance_kernel(
                 t0 = torque_nodes[i, 2 * k]
                 t1 = torque_nodes[i, 2 * k + 1]
                 t2 = torque_nodes[i, 2 * k + 2]
-            a = _derivative(u, w, th, t0, b, cu_m, mb, cw, inv_j)
-            q = _derivative(
-                u + 0.5 * h * a[0],
-                w + 0.5 * h * a[1],
-                th + 0.5 * h * a[4],
-                t1,
-                b,
-                cu_m,
-                mb,
-                cw,
-                inv_j,
-            )
-            r = _derivative(
-                u + 0.5 * h * q[0],
-                w + 0.5 * h * q[1],
-                th + 0.5 * h * q[4],
-                t1,
-                b,
-                cu_m,
-                mb,
-                cw,
-                inv_j,
-            )
-            e = _derivative(u + h * r[0], w + h * r[1], th + h * r[4], t2, b, cu_m, mb, cw, inv_j)
-            g = h / 6.0
-            u += g * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0])
-            w += g * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1])
-            x += g * (a[2] + 2.0 * q[2] + 2.0 * r[2] + e[2])
-            y += g * (a[3] + 2.0 * q[3] + 2.0 * r[3] + e[3])
-            th += g * (a[4] + 2.0 * q[4] + 2.0 * r[4] + e[4])
+            a = rates(u, w, th, t0, coefficients)
+            q = _stage(u, w, th, a, half, t1, coefficients)
+            r = _stage(u, w, th, q, half, t1, coefficients)
+            e = _stage(u, w, th, r, h, t2, coefficients)
+            u += sixth * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0])
+            w += sixth * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1])
+            x += sixth * (a[2] + 2.0 * q[2] + 2.0 * r[2] + e[2])
+            y += sixth * (a[3] + 2.0 * q[3] + 2.0 * r[3] + e[3])
+            th += sixth * (a[4] + 2.0 * q[4] + 2.0 * r[4] + e[4])
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = u, w, x, y, th
     return out
 
@@ -143,17 +107,8 @@ def advance(
             f"torque must have shape ({state.shape[0]},) or ({state.shape[0]}, "
             f"{2 * substeps + 1}), got {np.shape(torque)}"
         )
-    b = params.constraint_distance
     result: np.ndarray = _advance_kernel(
-        state,
-        np.ascontiguousarray(nodes),
-        dt / substeps,
-        substeps,
-        b,
-        params.damping_u / params.mass,
-        params.mass * b,
-        params.damping_omega,
-        1.0 / params.effective_inertia,
+        state, np.ascontiguousarray(nodes), dt / substeps, substeps, equation_coefficients(params)
     )
     return result
 

@@ -14,34 +14,43 @@ from kutta.sleigh import (
     advance,
     constraint_point,
     kinetic_energy,
+    reduced_velocity_derivative,
     simulate,
     state_derivative,
 )
+from kutta.sleigh.dynamics import equation_coefficients, rates
 
 #: Agreement with solve_ivp (rtol 1e-11) over 20 s; RK4 at h = 0.01 is ~1e-9 off.
 REFERENCE_TOLERANCE = 1e-6
 #: Power-balance residual: RK4 at h = 0.01 makes the energy change exact to ~h^4.
 POWER_BALANCE_TOLERANCE = 1e-6
+#: The compiled eqs. (6)-(10) against the same equations written out: a few ulps apart
+#: (the kernel multiplies by 1 / (I + m b^2) where the reference divides).
+EQUATION_TOLERANCE = 1e-14
 #: Lateral velocity of P from a central difference of the integrated positions at dt = 0.005:
 #: the difference's own O(dt^2) error is ~2e-5 on this path.
 CONSTRAINT_TOLERANCE = 1e-4
 
 
-def _reference_rhs(params: SleighParams, amplitude: float):  # type: ignore[no-untyped-def]
-    """Eqs. (6)-(10) written out again independently, for solve_ivp."""
+def _written_out(params: SleighParams, state: np.ndarray, tau: float) -> list[float]:
+    """Eqs. (6)-(10) written out again independently of kutta.sleigh."""
     m, inertia, b = params.mass, params.inertia, params.constraint_distance
     cu, cw = params.damping_u, params.damping_omega
+    u, w, _, _, th = state
+    return [
+        b * w * w - cu / m * u,
+        (tau - m * b * w * u - cw * w) / (inertia + m * b * b),
+        u * np.cos(th) - w * b * np.sin(th),
+        u * np.sin(th) + w * b * np.cos(th),
+        w,
+    ]
+
+
+def _reference_rhs(params: SleighParams, amplitude: float):  # type: ignore[no-untyped-def]
+    """The written-out eqs. (6)-(10) under ``tau = amplitude sin t``, for solve_ivp."""
 
     def rhs(t: float, s: np.ndarray) -> list[float]:
-        u, w, _, _, th = s
-        tau = amplitude * np.sin(t)
-        return [
-            b * w * w - cu / m * u,
-            (tau - m * b * w * u - cw * w) / (inertia + m * b * b),
-            u * np.cos(th) - w * b * np.sin(th),
-            u * np.sin(th) + w * b * np.cos(th),
-            w,
-        ]
+        return _written_out(params, s, amplitude * np.sin(t))
 
     return rhs
 
@@ -133,6 +142,29 @@ def test_kernel_derivative_matches_numpy_equations(state: list[float], torque: f
     stepped = advance(params, s, np.array([torque]), dt=h, substeps=1)
     expected = state_derivative(params, s, np.array([torque]))
     np.testing.assert_allclose((stepped - s) / h, expected, rtol=1e-4, atol=1e-4)
+
+
+@pytest.mark.parametrize("preset", ["low-speed", "high-speed"])
+def test_one_definition_of_the_equations_matches_them_written_out(preset: str) -> None:
+    """The compiled :func:`rates` (used by the RK4 kernel, the numpy functions and the
+    fits) equals eqs. (6)-(10) written independently, on random states and torques."""
+    params = SleighParams.preset(preset)
+    rng = np.random.default_rng(11)
+    states = rng.uniform(-3.0, 3.0, size=(500, 5))
+    torques = rng.uniform(-4.0, 4.0, size=500)
+    written = np.array([_written_out(params, s, t) for s, t in zip(states, torques, strict=True)])
+    np.testing.assert_allclose(
+        state_derivative(params, states, torques), written, rtol=EQUATION_TOLERANCE, atol=1e-15
+    )
+    du, domega = reduced_velocity_derivative(params, states[:, 0], states[:, 1], torques)
+    np.testing.assert_array_equal(
+        np.stack([du, domega], axis=1), state_derivative(params, states, torques)[:, :2]
+    )
+    coefficients = equation_coefficients(params)
+    scalar = [
+        rates(s[0], s[1], s[4], t, coefficients) for s, t in zip(states, torques, strict=True)
+    ]
+    np.testing.assert_array_equal(np.array(scalar), state_derivative(params, states, torques))
 
 
 def test_zero_torque_from_rest_stays_at_rest_and_straight_line_decays() -> None:
