@@ -139,6 +139,46 @@ def fit(
 
 
 @numba.njit(cache=True, fastmath=True)
+def _dense_layer(
+    params: np.ndarray, offset: int, n_in: int, n_out: int, inputs: np.ndarray
+) -> np.ndarray:
+    """``inputs W^T + b``: (rows, n_in) -> (rows, n_out), W and b at ``params[offset:]``."""
+    bias = offset + n_out * n_in
+    z: np.ndarray = np.dot(inputs, params[offset:bias].reshape(n_out, n_in).T)
+    for i in range(z.shape[0]):
+        for o in range(n_out):
+            z[i, o] += params[bias + o]
+    return z
+
+
+@numba.njit(cache=True, fastmath=True)
+def _relu(values: np.ndarray) -> None:
+    """ReLU of a (rows, n) array in place."""
+    for i in range(values.shape[0]):
+        for o in range(values.shape[1]):
+            if values[i, o] <= 0.0:
+                values[i, o] = 0.0
+
+
+@numba.njit(cache=True, fastmath=True)
+def batch_forward(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """The forward pass of the fits: (N, sizes[0]) -> (N, sizes[-1]), BLAS matrix products.
+
+    The torch module (``MultiLayerPerceptron.forward``), ``networks.numpy_forward`` (row
+    by row, for rollouts) and this (for the fits) are three evaluations of one network,
+    each kept for its speed; ``tests/unit/agents/test_networks.py`` pins them together.
+    """
+    offset = 0
+    current = np.ascontiguousarray(inputs)
+    for layer in range(sizes.size - 1):
+        current = _dense_layer(params, offset, sizes[layer], sizes[layer + 1], current)
+        if layer < sizes.size - 2:
+            _relu(current)
+        offset += sizes[layer + 1] * (sizes[layer] + 1)
+    return current
+
+
+@numba.njit(cache=True, fastmath=True)
 def _fit_kernel(
     params: np.ndarray,
     first: np.ndarray,
@@ -183,16 +223,11 @@ def _fit_kernel(
                 wanted[i] = targets[index[i]]
             acts[0] = batch
             for layer in range(layers):  # forward
-                n_in, n_out = sizes[layer], sizes[layer + 1]
-                w0 = offsets[layer]
-                b0 = w0 + n_out * n_in
-                z = np.dot(acts[layer], params[w0:b0].reshape(n_out, n_in).T)
-                hidden = layer < layers - 1
-                for i in range(rows):
-                    for o in range(n_out):
-                        value = z[i, o] + params[b0 + o]
-                        z[i, o] = 0.0 if hidden and value <= 0.0 else value
-                acts[layer + 1] = z
+                acts[layer + 1] = _dense_layer(
+                    params, offsets[layer], sizes[layer], sizes[layer + 1], acts[layer]
+                )
+                if layer < layers - 1:
+                    _relu(acts[layer + 1])
             diff = acts[layers] - wanted  # mean squared error and its gradient
             loss_sum += (diff * diff).sum() / diff.size
             batches += 1

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 import torch
 
+from kutta.agents.fitting import batch_forward
 from kutta.agents.networks import (
     TORQUE_LIMIT,
     Actor,
     Critic,
     attenuate,
+    flatten,
     numpy_forward,
     raw_to_env_action,
     torque_to_raw,
@@ -53,6 +55,26 @@ def test_numpy_forward_matches_torch() -> None:
     np.testing.assert_allclose(
         numpy_forward(critic.numpy_state(), inputs), expected, atol=FORWARD_TOLERANCE
     )
+
+
+@pytest.mark.parametrize("network", [Actor, Critic])
+def test_the_three_forward_passes_agree(network: type[Actor] | type[Critic]) -> None:
+    """torch (training), numpy_forward (rollouts, row by row) and the fits' BLAS forward
+    pass are three copies of one network kept for speed: pinned together here."""
+    rng = np.random.default_rng(7)
+    model = network()
+    model.initialise(rng)
+    with torch.no_grad():  # non-zero biases, so that the bias terms are pinned too
+        for parameter in model.parameters():
+            parameter.add_(torch.from_numpy(rng.normal(scale=0.1, size=parameter.shape)))
+    inputs = rng.normal(scale=2.0, size=(257, model.sizes[0]))
+    with torch.no_grad():
+        expected = model(torch.from_numpy(inputs)).numpy()
+    flat = flatten(model.numpy_state())
+    np.testing.assert_allclose(numpy_forward(flat, inputs), expected, atol=FORWARD_TOLERANCE)
+    fitted = batch_forward(flat.parameters, flat.sizes, inputs)
+    np.testing.assert_allclose(fitted, expected, atol=FORWARD_TOLERANCE)
+    assert np.ptp(expected) > 0.1  # the inputs reach past the ReLUs
 
 
 def test_initialise_is_seeded_and_glorot() -> None:
