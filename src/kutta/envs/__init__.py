@@ -1,7 +1,7 @@
 """Gymnasium environments of the swimming task (kutta/Sleigh-v0) and their parts."""
 
 from kutta.envs.backend import Backend, SleighBackend
-from kutta.envs.sleigh_env import SleighEnv
+from kutta.envs.sleigh_env import SleighEnv, SleighVectorEnv
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import (
     OBSERVATION_FIELDS,
@@ -9,7 +9,7 @@ from kutta.envs.task import (
     TaskConfig,
     tracking_reward,
 )
-from kutta.envs.vector import SleighVectorEnv, SwimmingVectorEnv
+from kutta.envs.vector import SwimmingVectorEnv
 
 __all__ = [
     "OBSERVATION_FIELDS",

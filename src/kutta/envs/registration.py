@@ -11,7 +11,7 @@ def register_envs() -> None:
         gymnasium.register(
             id="kutta/Sleigh-v0",
             entry_point="kutta.envs.sleigh_env:SleighEnv",
-            vector_entry_point="kutta.envs.vector:SleighVectorEnv",
+            vector_entry_point="kutta.envs.sleigh_env:SleighVectorEnv",
             # The episode length is the environment's own (episode_seconds / dt), so
             # that changing dt or episode_seconds keeps the time-limit consistent.
         )

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
-from kutta.envs.backend import SleighBackend
+from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.swimming_env import SwimmingEnv
-from kutta.envs.task import DEFAULT_TASK, TaskConfig
-from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
+from kutta.envs.vector import SwimmingVectorEnv
+from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams
 
 
 class SleighEnv(SwimmingEnv):
@@ -42,26 +43,32 @@ class SleighEnv(SwimmingEnv):
 
     ## Arguments
     ``params`` (a :class:`~kutta.sleigh.SleighParams`, a preset name ``"low-speed"`` /
-    ``"high-speed"``, or a ``.toml`` file), ``u_target_range``, ``dt``,
-    ``episode_seconds``, ``torque_limit``, ``substeps`` (RK4 steps per control step),
-    ``render_mode`` (``None`` or ``"rgb_array"``).
+    ``"high-speed"``, or a ``.toml`` file), ``substeps`` (RK4 steps per control step),
+    ``render_mode`` (``None`` or ``"rgb_array"``), and any
+    :class:`~kutta.envs.task.TaskConfig` field as a keyword (``u_target_range``, ``dt``,
+    ``episode_seconds``, ``torque_limit``, ``reward``).
     """
 
     def __init__(
         self,
         params: SleighParams | str | os.PathLike[str] = "low-speed",
-        u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
-        dt: float = DEFAULT_TASK.dt,
-        episode_seconds: float = DEFAULT_TASK.episode_seconds,
-        torque_limit: float = DEFAULT_TASK.torque_limit,
         substeps: int = DEFAULT_SUBSTEPS,
         render_mode: str | None = None,
+        **task: Any,
     ) -> None:
-        config = TaskConfig(
-            dt=dt,
-            episode_seconds=episode_seconds,
-            torque_limit=torque_limit,
-            u_target_range=u_target_range,
-        )
-        backend = SleighBackend(resolve_params(params), 1, config.dt, substeps)
-        super().__init__(backend, config, render_mode)
+        spec = EnvironmentSpec.sleigh(params, substeps, **task)
+        super().__init__(spec.make_backend(1), spec.task, render_mode)
+
+
+class SleighVectorEnv(SwimmingVectorEnv):
+    """``num_envs`` Chaplygin sleighs in lock step; arguments as :class:`SleighEnv`."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        params: SleighParams | str | os.PathLike[str] = "low-speed",
+        substeps: int = DEFAULT_SUBSTEPS,
+        **task: Any,
+    ) -> None:
+        spec = EnvironmentSpec.sleigh(params, substeps, **task)
+        super().__init__(spec.make_backend(num_envs), spec.task)

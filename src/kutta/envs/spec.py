@@ -20,7 +20,7 @@ from typing import Any
 
 from kutta import checks
 from kutta.envs.backend import Backend, SleighBackend
-from kutta.envs.swimmer_env import SwimmerBackend, resolve_swimmer_params
+from kutta.envs.swimmer_backend import SwimmerBackend, resolve_swimmer_params
 from kutta.envs.task import TaskConfig
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.errors import ParameterError

@@ -1,14 +1,14 @@
 """Batched vector environments: B bodies stepping together in one call.
 
-:class:`SleighVectorEnv` advances all its sleighs with one compiled kernel call per
-step, which is what makes surrogate rollouts cheap. It follows Gymnasium's vector API
-with next-step autoreset: after a sub-environment's episode ends, its next ``step``
-resets it and returns its first observation with reward 0.
+:class:`SwimmingVectorEnv` runs the task on a backend of B bodies;
+:class:`~kutta.envs.sleigh_env.SleighVectorEnv` advances all its sleighs with one compiled
+kernel call per step, which is what makes surrogate rollouts cheap. They follow
+Gymnasium's vector API with next-step autoreset: after a sub-environment's episode ends,
+its next ``step`` resets it and returns its first observation with reward 0.
 """
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import gymnasium
@@ -17,10 +17,9 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from kutta.envs.backend import Backend, SleighBackend
+from kutta.envs.backend import Backend
 from kutta.envs.runner import RunnerAccess, TaskRunner
-from kutta.envs.task import DEFAULT_TASK, OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
-from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
+from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
 
 
 class SwimmingVectorEnv(
@@ -76,30 +75,6 @@ class SwimmingVectorEnv(
     def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
         """Change the targets mid-episode (numbers or B values); return (B, 4) observations."""
         return self._runner.set_targets(u_target, theta_target)
-
-
-class SleighVectorEnv(SwimmingVectorEnv):
-    """``num_envs`` Chaplygin sleighs in lock step; arguments as :class:`SleighEnv`."""
-
-    def __init__(
-        self,
-        num_envs: int,
-        params: SleighParams | str | os.PathLike[str] = "low-speed",
-        u_target_range: tuple[float, float] = DEFAULT_TASK.u_target_range,
-        dt: float = DEFAULT_TASK.dt,
-        episode_seconds: float = DEFAULT_TASK.episode_seconds,
-        torque_limit: float = DEFAULT_TASK.torque_limit,
-        substeps: int = DEFAULT_SUBSTEPS,
-    ) -> None:
-        config = TaskConfig(
-            dt=dt,
-            episode_seconds=episode_seconds,
-            torque_limit=torque_limit,
-            u_target_range=u_target_range,
-        )
-        super().__init__(
-            SleighBackend(resolve_params(params), num_envs, config.dt, substeps), config
-        )
 
 
 def _stack_infos(infos: dict[str, np.ndarray]) -> dict[str, Any]:
