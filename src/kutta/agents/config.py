@@ -188,6 +188,23 @@ class TrainConfig:
         object.__setattr__(self, "evaluation_targets", targets)
 
 
+#: What the two swimmer stages share: one trajectory per iteration, Gaussian exploration,
+#: one curriculum phase over the whole speed range, checkpoints every 10 iterations.
+_SWIMMER_STAGE: dict[str, Any] = {
+    "environment.backend": "swimmer",
+    "iterations": 150,
+    "trajectories_per_iteration": 1,
+    "updates_per_iteration": 50,
+    "exploration.kind": "gaussian",
+    "exploration.deviation": 0.2,
+    "curriculum.starts": [0],
+    "curriculum.lows": [0.2],
+    "curriculum.highs": [3.0],
+    "curriculum.actor_freeze_iterations": 0,
+    "evaluate_every": 0,
+    "checkpoint_every": 10,
+}
+
 #: Each stage's departures from the TrainConfig defaults (dotted keys), the paper's values.
 STAGE_DEFAULTS: dict[str, dict[str, Any]] = {
     "pretrain": {"stage": "pretrain"},
@@ -195,38 +212,12 @@ STAGE_DEFAULTS: dict[str, dict[str, Any]] = {
     "surrogate-dpg-random-init": {"stage": "surrogate-dpg-random-init", "init.actor": "random"},
     "transfer": {
         "stage": "transfer",
-        "environment.backend": "swimmer",
-        "iterations": 150,
-        "trajectories_per_iteration": 1,
-        "updates_per_iteration": 50,
-        "exploration.kind": "gaussian",
-        "exploration.deviation": 0.2,
-        "curriculum.starts": [0],
-        "curriculum.lows": [0.2],
-        "curriculum.highs": [3.0],
-        "curriculum.actor_freeze_iterations": 0,
-        "evaluate_every": 0,
-        "checkpoint_every": 10,
+        **_SWIMMER_STAGE,
         "init.actor": "checkpoint",
         "init.checkpoint": "runs/surrogate-dpg/checkpoints/best",
         "init.load_critic": True,
     },
-    "direct-swimmer": {
-        "stage": "direct-swimmer",
-        "environment.backend": "swimmer",
-        "iterations": 150,
-        "trajectories_per_iteration": 1,
-        "updates_per_iteration": 50,
-        "exploration.kind": "gaussian",
-        "exploration.deviation": 0.2,
-        "curriculum.starts": [0],
-        "curriculum.lows": [0.2],
-        "curriculum.highs": [3.0],
-        "curriculum.actor_freeze_iterations": 0,
-        "evaluate_every": 0,
-        "checkpoint_every": 10,
-        "init.actor": "random",
-    },
+    "direct-swimmer": {"stage": "direct-swimmer", **_SWIMMER_STAGE, "init.actor": "random"},
 }
 
 

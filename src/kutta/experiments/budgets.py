@@ -63,28 +63,12 @@ class Budget:
         return asdict(self)
 
 
-#: The paper's budgets (PAPER-NOTES 13 for the swimmer stages).
-FULL = Budget(
-    "full",
-    seeds=3,
-    surrogate_iterations=3000,
-    curriculum_starts=(0, 500, 1000, 1500, 2500),
-    evaluate_every=10,
-    swimmer_trajectories=150,
-    swimmer_updates=50,
-    tracking_seconds=300.0,
-)
-#: A reduced budget that runs the whole pipeline in minutes (the README's main job).
-QUICK = Budget(
-    "quick",
-    seeds=1,
-    surrogate_iterations=120,
-    curriculum_starts=(0, 20, 40, 60, 100),
-    evaluate_every=5,
-    swimmer_trajectories=8,
-    swimmer_updates=25,
-    tracking_seconds=150.0,
-)
+#: The paper's budgets (``full``; PAPER-NOTES 13 for the swimmer stages) and a reduced one
+#: that runs the whole pipeline in minutes (``quick``, the README's main job), one a row with
+#: the fields in order: name, seeds, surrogate_iterations, curriculum_starts, evaluate_every,
+#: swimmer_trajectories, swimmer_updates, tracking_seconds.
+FULL = Budget("full", 3, 3000, (0, 500, 1000, 1500, 2500), 10, 150, 50, 300.0)
+QUICK = Budget("quick", 1, 120, (0, 20, 40, 60, 100), 5, 8, 25, 150.0)
 
 
 def budget(name: str) -> Budget:
