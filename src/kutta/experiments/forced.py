@@ -220,28 +220,25 @@ def _integration(forcing: Forcing) -> dict[str, float]:
     }
 
 
+#: The swimmer's two array files and the names of their arrays, in order.
+_SWIMMER_FILES = {
+    "trajectory.npz": "t x y theta u v omega tau forces moment bound_circulation",
+    "wake.npz": "times sizes positions circulations final_positions final_circulations",
+}
+#: The ForcedRun attribute of each array whose name in the file differs from it.
+_RUN_ATTRIBUTES = {
+    "forces": "force",
+    "times": "snapshot_times",
+    "sizes": "snapshot_sizes",
+    "positions": "snapshot_positions",
+    "circulations": "snapshot_circulations",
+    "final_positions": "wake_positions",
+    "final_circulations": "wake_circulations",
+}
+
+
 def _save_swimmer_arrays(out: Path, run: ForcedRun) -> None:
     """``trajectory.npz`` (every sampled quantity) and ``wake.npz`` (the wake snapshots)."""
-    save_npz(
-        out / "trajectory.npz",
-        t=run.t,
-        x=run.x,
-        y=run.y,
-        theta=run.theta,
-        u=run.u,
-        v=run.v,
-        omega=run.omega,
-        tau=run.tau,
-        forces=run.force,
-        moment=run.moment,
-        bound_circulation=run.bound_circulation,
-    )
-    save_npz(
-        out / "wake.npz",
-        times=run.snapshot_times,
-        sizes=run.snapshot_sizes,
-        positions=run.snapshot_positions,
-        circulations=run.snapshot_circulations,
-        final_positions=run.wake_positions,
-        final_circulations=run.wake_circulations,
-    )
+    for file, names in _SWIMMER_FILES.items():
+        arrays = {name: getattr(run, _RUN_ATTRIBUTES.get(name, name)) for name in names.split()}
+        save_npz(out / file, **arrays)

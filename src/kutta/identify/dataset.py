@@ -353,10 +353,7 @@ def save_dataset(path: str | os.PathLike[str], dataset: TransitionDataset) -> No
     """Write ``dataset`` to one ``.npz`` file atomically (see the module docstring)."""
     fileio.save_npz(
         path,
-        state=dataset.state,
-        torque=dataset.torque,
-        next_state=dataset.next_state,
-        time=dataset.time,
+        **{key: getattr(dataset, key) for key in ARRAY_KEYS},
         metadata=np.array([dataset.metadata.to_json()]),
     )
 
@@ -378,12 +375,6 @@ def load_dataset(path: str | os.PathLike[str]) -> TransitionDataset:
         raise ParameterError(f"{source}: metadata must be a (1,) string array, got {text.shape}")
     metadata = DatasetMetadata.from_json(str(text[0]), source)
     try:
-        return TransitionDataset(
-            state=arrays["state"],
-            torque=arrays["torque"],
-            next_state=arrays["next_state"],
-            time=arrays["time"],
-            metadata=metadata,
-        )
+        return TransitionDataset(**{key: arrays[key] for key in ARRAY_KEYS}, metadata=metadata)
     except ParameterError as error:
         raise ParameterError(f"{source}: {error}") from None
