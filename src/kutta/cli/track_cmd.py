@@ -46,11 +46,10 @@ def track(
     Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
     panels) and metrics.json (cross-track distance [BL], speed error, path completed).
     """
-    from kutta.experiments.track_checkpoint import track_to_directory
+    from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
-    report = track_to_directory(
-        checkpoint, path, out, speeds, backend, sight_horizon, max_seconds, sleigh_params, seed
-    )
+    settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
+    report = track_to_directory(checkpoint, path, out, speeds, settings)
     if json_output:
         print_json(report)
         return

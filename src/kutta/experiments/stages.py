@@ -299,10 +299,15 @@ def fig9(context: Context) -> dict[str, Any]:
     ``fig9/PATH``, the others' in ``fig9/sSEED/PATH``. The summary maps each path to the
     metrics of every seed (``{path: {"s0": metrics, ...}}``).
     """
-    from kutta.experiments.track_checkpoint import BUILTIN_PATHS, track_to_directory
+    from kutta.experiments.track_checkpoint import (
+        BUILTIN_PATHS,
+        TrackingSettings,
+        track_to_directory,
+    )
 
     directory = context.directory("fig9")
     summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
+    settings = TrackingSettings("swimmer", max_seconds=context.budget.tracking_seconds)
     for seed in range(context.budget.seeds):
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
         for name in BUILTIN_PATHS:
@@ -310,8 +315,7 @@ def fig9(context: Context) -> dict[str, Any]:
                 runs.best_checkpoint(run),
                 name,
                 directory / name if seed == 0 else directory / f"s{seed}" / name,
-                backend="swimmer",
-                max_seconds=context.budget.tracking_seconds,
+                settings=settings,
             )
             summary[name][f"s{seed}"] = record["metrics"]
     return summary

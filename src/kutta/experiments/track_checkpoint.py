@@ -18,6 +18,7 @@ import dataclasses
 import math
 import os
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -39,6 +40,41 @@ from kutta.tracking import DEFAULT_SIGHT_HORIZON, Path
 TRACKING_BACKENDS = ("swimmer", "sleigh")
 #: Default length of a tracking run [s] (the speed changes at its middle).
 DEFAULT_MAX_SECONDS = 200.0
+
+
+@dataclass(frozen=True)
+class TrackingSettings:
+    """How a checkpoint tracks a path: the body, the guidance and the run's length.
+
+    Validated on construction; the messages name the flags of ``kutta track``, which sets
+    these fields.
+
+    Attributes:
+        backend: ``"swimmer"`` or ``"sleigh"`` (:data:`TRACKING_BACKENDS`).
+        sight_horizon: pure pursuit's d [BL] (the paper's 10), > 0.
+        max_seconds: longest run [s], > 0; it stops earlier once the path's end is in sight.
+        sleigh_params: sleigh preset or .toml file (sleigh backend).
+        seed: seed of the environment's reset.
+        swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
+    """
+
+    backend: str = "swimmer"
+    sight_horizon: float = DEFAULT_SIGHT_HORIZON
+    max_seconds: float = DEFAULT_MAX_SECONDS
+    sleigh_params: str = "low-speed"
+    seed: int = 0
+    swimmer_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "sight_horizon", checks.positive("--sight-horizon", self.sight_horizon)
+        )
+        object.__setattr__(self, "max_seconds", checks.positive("--max-seconds", self.max_seconds))
+        if self.backend not in TRACKING_BACKENDS:
+            raise ParameterError(
+                f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {self.backend!r}"
+            )
+
 
 #: The built-in paths [BL]: a 300 BL line; a sinusoid of amplitude 10 BL and wavelength
 #: 100 BL over 300 BL; a circle of radius 30 BL, 1.5 laps (283 BL), counter-clockwise.
@@ -144,25 +180,15 @@ def track_checkpoint(
     checkpoint: str | os.PathLike[str],
     path: Path,
     schedule: SpeedSchedule,
-    backend: str = "swimmer",
-    sight_horizon: float = DEFAULT_SIGHT_HORIZON,
-    max_seconds: float = DEFAULT_MAX_SECONDS,
-    sleigh_params: str = "low-speed",
-    seed: int = 0,
-    swimmer_options: Mapping[str, Any] | None = None,
+    settings: TrackingSettings | None = None,
 ) -> TrackingResult:
-    """Track ``path`` with the checkpoint's actor on ``backend`` (paper, Fig. 9).
+    """Track ``path`` with the checkpoint's actor (paper, Fig. 9).
 
     Args:
         checkpoint: checkpoint directory (e.g. ``RUN/checkpoints/best``).
         path: the reference path (world frame [BL]).
         schedule: the reference speed over time.
-        backend: ``"swimmer"`` or ``"sleigh"``.
-        sight_horizon: pure pursuit's d [BL] (the paper's 10).
-        max_seconds: longest run [s]; it stops earlier once the path's end is in sight.
-        sleigh_params: sleigh preset or .toml file (sleigh backend).
-        seed: seed of the environment's reset.
-        swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
+        settings: backend, sight horizon, longest run, seed (the defaults if omitted).
 
     Returns:
         The trajectory, with the actor's raw outputs in ``raw_action``.
@@ -170,10 +196,13 @@ def track_checkpoint(
     actor = load_actor(checkpoint)
     for speed in schedule.speeds:
         validate_target_speed(speed)
-    max_seconds = checks.positive("max_seconds", max_seconds)
-    env = make_environment(backend, max_seconds, sleigh_params, swimmer_options)
+    settings = settings if settings is not None else TrackingSettings()
+    env = make_environment(
+        settings.backend, settings.max_seconds, settings.sleigh_params, settings.swimmer_options
+    )
     policy = ActorPolicy(actor, env.config.torque_limit)
-    result = track(env, policy, path, schedule, sight_horizon, max_seconds, seed)
+    horizon, seconds = settings.sight_horizon, settings.max_seconds
+    result = track(env, policy, path, schedule, horizon, seconds, settings.seed)
     env.close()
     raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
     return dataclasses.replace(result, raw_action=raw)
@@ -249,12 +278,7 @@ def track_to_directory(
     path_name: str,
     out: str | os.PathLike[str],
     speeds: str | None = None,
-    backend: str = "swimmer",
-    sight_horizon: float = DEFAULT_SIGHT_HORIZON,
-    max_seconds: float = DEFAULT_MAX_SECONDS,
-    sleigh_params: str = "low-speed",
-    seed: int = 0,
-    swimmer_options: Mapping[str, Any] | None = None,
+    settings: TrackingSettings | None = None,
 ) -> dict[str, Any]:
     """``kutta track`` as a function: validate everything, track, then write into ``out``.
 
@@ -263,34 +287,19 @@ def track_to_directory(
     :class:`~kutta.errors.ParameterError` before anything is written. Returns the
     content of ``metrics.json``.
     """
+    settings = settings if settings is not None else TrackingSettings()
     name, path = resolve_path(path_name)
     spec = speeds if speeds is not None else DEFAULT_SPEEDS.get(name, DEFAULT_SPEEDS["line"])
     schedule = parse_speeds(spec)
-    sight_horizon = checks.positive("--sight-horizon", sight_horizon)
-    max_seconds = checks.positive("--max-seconds", max_seconds)
-    if backend not in TRACKING_BACKENDS:
-        raise ParameterError(
-            f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {backend!r}"
-        )
     load_actor(checkpoint)  # refuse a bad checkpoint before the (slow) run
-    result = track_checkpoint(
-        checkpoint,
-        path,
-        schedule,
-        backend,
-        sight_horizon,
-        max_seconds,
-        sleigh_params,
-        seed,
-        swimmer_options,
-    )
+    result = track_checkpoint(checkpoint, path, schedule, settings)
     details = {
         "checkpoint": str(checkpoint),
-        "backend": backend,
+        "backend": settings.backend,
         "speeds": spec,
-        "sight_horizon": sight_horizon,
-        "max_seconds": max_seconds,
-        "seed": seed,
-        **({"sleigh_params": sleigh_params} if backend == "sleigh" else {}),
+        "sight_horizon": settings.sight_horizon,
+        "max_seconds": settings.max_seconds,
+        "seed": settings.seed,
+        **({"sleigh_params": settings.sleigh_params} if settings.backend == "sleigh" else {}),
     }
     return write_tracking(result, path, out, name, details)

@@ -14,6 +14,7 @@ from kutta.envs import SleighEnv
 from kutta.errors import ParameterError
 from kutta.experiments.track_checkpoint import (
     BUILTIN_PATHS,
+    TrackingSettings,
     load_actor,
     parse_speeds,
     resolve_path,
@@ -77,8 +78,7 @@ def test_swimmer_tracks_with_the_actor_and_records_raw_outputs(tmp_path: FilePat
         tmp_path / "best",
         Path.line(length=50.0),
         SpeedSchedule.parse("0:1.0"),
-        backend="swimmer",
-        max_seconds=1.0,
+        TrackingSettings("swimmer", max_seconds=1.0),
     )
     assert result.t.shape == (10,)
     assert result.raw_action is not None
