@@ -1,11 +1,13 @@
-"""Shared figure helpers: atomic PNG saving and period averaging."""
+"""Shared figure helpers: atomic PNG saving, the finish of a figure, period averaging."""
 
 from __future__ import annotations
 
 import io
 import os
+from collections.abc import Iterable
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -26,6 +28,18 @@ def png_bytes(figure: Figure, tight: bool = True) -> bytes:
 def save_png(figure: Figure, path: str | os.PathLike[str]) -> None:
     """Render ``figure`` to PNG and write it to ``path`` atomically."""
     write_bytes(path, png_bytes(figure))
+
+
+def finish_figure(figure: Figure, panels: Iterable[Axes], title: str, legend_size: int) -> Figure:
+    """A grid and a legend (font size ``legend_size`` [pt]) on each of ``panels``,
+    ``title`` over the figure if not empty, and a tight layout; returns ``figure``."""
+    for axes in panels:
+        axes.grid(alpha=0.3)
+        axes.legend(fontsize=legend_size)
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    return figure
 
 
 def moving_average(values: np.ndarray, samples: int) -> np.ndarray:

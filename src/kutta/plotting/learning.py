@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.figure import Figure
 
+from kutta.plotting.common import finish_figure
+
 #: Colours of successive curves (the paper's blue, black, red first).
 COLOURS = ("tab:blue", "black", "tab:red", "tab:green", "tab:purple", "tab:orange")
 
@@ -98,10 +100,4 @@ def policy_evaluation(
     speed.set(xlabel="t [s]", ylabel="u [BL/s]", title="speed and target (dashed)")
     heading.set(xlabel="t [s]", ylabel="theta [rad]", title="heading")
     reward.set(xlabel="t [s]", ylabel="reward per step", title="reward, eq. (13)")
-    for axes in (cycle, speed, heading, reward):
-        axes.grid(alpha=0.3)
-        axes.legend(fontsize=8)
-    if title:
-        figure.suptitle(title)
-    figure.tight_layout()
-    return figure
+    return finish_figure(figure, (cycle, speed, heading, reward), title, 8)

@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from kutta.plotting.common import finish_figure
 from kutta.plotting.learning import COLOURS
 
 
@@ -63,6 +64,7 @@ def tracking_figure(cases: Sequence[TrackingCase], title: str = "") -> Figure:
     """Fig. 9 panels: per case a column of path (p), speed (v) and torque (T) panels."""
     columns = max(len(cases), 1)
     figure = Figure(figsize=(4.6 * columns, 10.0))
+    panels: list[Axes] = []
     for column, case in enumerate(cases):
         path, speed, torque = (
             figure.add_subplot(3, columns, row * columns + column + 1) for row in range(3)
@@ -86,13 +88,8 @@ def tracking_figure(cases: Sequence[TrackingCase], title: str = "") -> Figure:
             ylabel="torque [-]",
             title="(T) raw output a (solid), applied torque (thin)",
         )
-        for axes in (path, speed, torque):
-            axes.grid(alpha=0.3)
-            axes.legend(fontsize=7)
-    if title:
-        figure.suptitle(title)
-    figure.tight_layout()
-    return figure
+        panels += (path, speed, torque)
+    return finish_figure(figure, panels, title, 7)
 
 
 def _draw_trace(
