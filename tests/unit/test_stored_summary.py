@@ -1,0 +1,123 @@
+"""A tiny sleigh run against its stored summary, bit for bit.
+
+Three DPG iterations of the surrogate stage on the Chaplygin sleigh (episodes, the one
+rollout loop, the EnvironmentSpec, the replay buffer, the Adam fits, the curriculum, an
+evaluation and the checkpoints), then one rollout chunk of the final actor with Gaussian
+exploration. Every number of its summary is compared as text with
+``tests/data/sleigh_quick_summary.json``: a refactor that changes one bit of the training
+fails here. The swimmer is left out on purpose (its physics changes under the panel-method
+work; the reproduction compares it).
+
+After an intentional change of the numbers, regenerate the file and commit it with the
+change that explains it::
+
+    .venv/bin/python tests/unit/test_stored_summary.py
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kutta.agents import trainer
+from kutta.agents.checkpoint import load_checkpoint
+from kutta.agents.config import load_config
+from kutta.agents.exploration import ExplorationSettings
+from kutta.agents.rollout import EpisodeSpec, rollout_episodes
+from kutta.envs.spec import EnvironmentSpec
+
+SUMMARY_FILE = Path(__file__).resolve().parents[1] / "data" / "sleigh_quick_summary.json"
+
+#: The run: 3 iterations of 3 ten-second trajectories, 2 updates of 100 samples each.
+SETTINGS = [
+    "seed=7",
+    "iterations=3",
+    "trajectories_per_iteration=3",
+    "updates_per_iteration=2",
+    "dpg.sample_size=100",
+    "environment.episode_seconds=10.0",
+    "checkpoint_every=3",
+    "evaluate_every=3",
+    "evaluation_targets=[1.0]",
+    "init.actor=random",
+    "tensorboard=false",
+    "progress_bar=false",
+    "curriculum.starts=[0, 2]",
+    "curriculum.lows=[1.0, 0.8]",
+    "curriculum.highs=[1.0, 1.2]",
+    "curriculum.actor_freeze_iterations=1",
+]
+
+
+def _digest(array: np.ndarray) -> str:
+    """SHA-256 of the array's float64 bytes (C order)."""
+    return hashlib.sha256(np.ascontiguousarray(array, dtype=np.float64).tobytes()).hexdigest()
+
+
+def quick_summary(directory: Path) -> dict[str, Any]:
+    """Run the tiny sleigh training in ``directory`` and summarise it (JSON-ready).
+
+    Holds the metrics rows (without wall times, as ``metrics.csv`` writes them), a digest
+    of every final weight, and for the rollout chunk each episode's total reward and final
+    kinematics as exact float reprs.
+    """
+    config = load_config("surrogate-dpg", None, SETTINGS)
+    result = trainer.train(config, directory / "run")
+    with (directory / "run" / "metrics.csv").open() as handle:
+        rows = [
+            {key: value for key, value in row.items() if key not in trainer.TIME_COLUMNS}
+            for row in csv.DictReader(handle)
+        ]
+    networks = load_checkpoint(directory / "run" / "checkpoints" / "final").networks
+    weights = {
+        f"{role}.{key}": _digest(v) for role, net in networks.items() for key, v in net.items()
+    }
+    environment = EnvironmentSpec.sleigh("high-speed", episode_seconds=5.0)
+    noise = ExplorationSettings("gaussian", deviation=0.2)
+    episodes = [EpisodeSpec(seed, 0.5 + 0.4 * seed, exploration=noise) for seed in range(4)]
+    trajectories = rollout_episodes(networks["actor"], environment, episodes)
+    return {
+        "best_reward": repr(result.best_reward),
+        "best_iteration": result.best_iteration,
+        "metrics": rows,
+        "final_weights": weights,
+        "rollout": [
+            {
+                "total_reward": repr(t.total_reward),
+                "final_observation": [repr(float(v)) for v in t.observations[-1]],
+                "actions": _digest(t.actions),
+            }
+            for t in trajectories
+        ],
+    }
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    """The summary as the stored file holds it."""
+    return json.dumps(summary, indent=1, sort_keys=True) + "\n"
+
+
+def test_tiny_sleigh_run_matches_the_stored_summary(tmp_path: Path) -> None:
+    stored = SUMMARY_FILE.read_text(encoding="utf-8")
+    assert summary_text(quick_summary(tmp_path)) == stored, (
+        "the tiny sleigh run changed; if that is intended, regenerate "
+        f"{SUMMARY_FILE.name} with `python {Path(__file__).name}` (see its docstring)"
+    )
+
+
+def write_stored_summary() -> None:
+    """Regenerate :data:`SUMMARY_FILE` from the current code."""
+    with tempfile.TemporaryDirectory() as directory:
+        SUMMARY_FILE.write_text(summary_text(quick_summary(Path(directory))), encoding="utf-8")
+    print(f"wrote {SUMMARY_FILE}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    write_stored_summary()
