@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import gymnasium
 
-#: Control steps per episode: 100 s at the paper's 0.1 s control interval.
-DEFAULT_EPISODE_STEPS = 1000
-
 
 def register_envs() -> None:
     """Register ``kutta/Sleigh-v0`` and ``kutta/Swimmer-v0`` (idempotent)."""
@@ -14,7 +11,7 @@ def register_envs() -> None:
         gymnasium.register(
             id="kutta/Sleigh-v0",
             entry_point="kutta.envs.sleigh_env:SleighEnv",
-            vector_entry_point="kutta.envs.vector:SleighVectorEnv",
+            vector_entry_point="kutta.envs.sleigh_env:SleighVectorEnv",
             # The episode length is the environment's own (episode_seconds / dt), so
             # that changing dt or episode_seconds keeps the time-limit consistent.
         )
