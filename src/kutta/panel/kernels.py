@@ -189,22 +189,86 @@ def vortex_velocity(
     return out
 
 
+#: Vortices per block of the pair-once self-induction sum (a block and its partners stay in
+#: the L1 cache).
+_SELF_BLOCK = 64
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _mutual_velocity(
+    xa: np.ndarray,
+    ya: np.ndarray,
+    ga: np.ndarray,
+    ua: np.ndarray,
+    va: np.ndarray,
+    xb: np.ndarray,
+    yb: np.ndarray,
+    gb: np.ndarray,
+    ub: np.ndarray,
+    vb: np.ndarray,
+    core_squared: float,
+) -> None:
+    """Add to (ua, va) and (ub, vb) the cored velocities that two disjoint vortex sets a and
+    b (positions [BL], g = Gamma / 2 pi) induce on each other, each pair visited once (the
+    two sets are separate arrays, so the inner loop vectorises)."""
+    for i in range(xa.shape[0]):
+        px, py, gi = xa[i], ya[i], ga[i]
+        uu = 0.0
+        vv = 0.0
+        for j in range(xb.shape[0]):
+            dx = px - xb[j]
+            dy = py - yb[j]
+            factor = 1.0 / (dx * dx + dy * dy + core_squared)
+            fx, fy = factor * dx, factor * dy
+            uu -= gb[j] * fy
+            vv += gb[j] * fx
+            ub[j] += gi * fy
+            vb[j] -= gi * fx
+        ua[i] += uu
+        va[i] += vv
+
+
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def vortex_self_velocity(
     positions: np.ndarray, circulations: np.ndarray, core_squared: float
 ) -> np.ndarray:
     """(M, 2) velocity of each of M cored point vortices induced by all of them.
 
-    A vortex's own term vanishes (zero separation, finite core), so the full M x M sum
-    needs no test; it vectorises, which makes it faster than visiting each pair once and
-    scattering the reaction (measured: 0.6 ns against 3 ns per pair on this machine).
+    Block by block: a block on itself by the full sum (a vortex's own term vanishes: zero
+    separation, finite core), then the block and every later vortex on each other, each pair
+    once with both reactions, which halves the work of the full M x M sum and keeps the
+    total impulse sum Gamma_i u_i at round-off.
     """
+    m = positions.shape[0]
     x = np.ascontiguousarray(positions[:, 0])
     y = np.ascontiguousarray(positions[:, 1])
-    scaled = circulations / _TWO_PI
-    out = np.empty_like(positions)
-    for i in range(x.shape[0]):
-        out[i, 0], out[i, 1] = _cored_sum(x, y, scaled, core_squared, x[i], y[i])
+    g = circulations / _TWO_PI
+    u = np.zeros(m)
+    v = np.zeros(m)
+    for start in range(0, m, _SELF_BLOCK):
+        end = min(start + _SELF_BLOCK, m)
+        xs, ys, gs = x[start:end], y[start:end], g[start:end]
+        for i in range(start, end):
+            uu, vv = _cored_sum(xs, ys, gs, core_squared, x[i], y[i])
+            u[i] += uu
+            v[i] += vv
+        if end < m:
+            _mutual_velocity(
+                xs,
+                ys,
+                gs,
+                u[start:end],
+                v[start:end],
+                x[end:],
+                y[end:],
+                g[end:],
+                u[end:],
+                v[end:],
+                core_squared,
+            )
+    out = np.empty((m, 2))
+    out[:, 0] = u
+    out[:, 1] = v
     return out
 
 
