@@ -10,8 +10,9 @@ import math
 import time
 
 from kutta.panel import DEFAULT_PANELS, geometry
+from kutta.panel.forcing import simulate_forced
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
-from kutta.panel.swimmer import Swimmer, default_geometry, simulate_forced
+from kutta.panel.swimmer import Swimmer, default_geometry
 
 
 def _warm_up() -> float:

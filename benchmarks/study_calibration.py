@@ -15,7 +15,8 @@ import sys
 from dataclasses import replace
 
 from kutta.analysis import analyse
-from kutta.panel.swimmer import SwimmerParams, default_geometry, simulate_forced
+from kutta.panel.forcing import simulate_forced
+from kutta.panel.swimmer import SwimmerParams, default_geometry
 
 #: The paper's mean speeds [BL/s] under tau = A sin t (its Fig. 3).
 TARGETS = {1.0: 0.606, 1.2: 1.90}

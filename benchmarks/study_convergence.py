@@ -14,7 +14,7 @@ import time
 
 from kutta.analysis import analyse
 from kutta.panel import geometry
-from kutta.panel.swimmer import simulate_forced
+from kutta.panel.forcing import simulate_forced
 from kutta.validation.cases import momentum_drift
 
 PANELS = (50, 100, 200, 400)

@@ -9,7 +9,8 @@ import pytest
 
 from kutta.analysis import analyse, cycle_shape
 from kutta.panel import DEFAULT_PANELS
-from kutta.panel.swimmer import Swimmer, default_geometry, simulate_forced
+from kutta.panel.forcing import simulate_forced
+from kutta.panel.swimmer import Swimmer, default_geometry
 from kutta.validation import cases
 from kutta.validation.reference_cases import ALL_CASES, OPEN_CASES
 

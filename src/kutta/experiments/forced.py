@@ -22,7 +22,8 @@ import tomli_w
 from kutta import __version__
 from kutta.analysis import LimitCycle, analyse
 from kutta.fileio import save_npz, write_json, write_text
-from kutta.panel.swimmer import ForcedRun, SwimmerParams, default_geometry, simulate_forced
+from kutta.panel.forcing import ForcedRun, simulate_forced
+from kutta.panel.swimmer import SwimmerParams, default_geometry
 from kutta.sleigh import DEFAULT_SUBSTEPS, STATE_FIELDS, SleighParams, simulate
 
 if TYPE_CHECKING:

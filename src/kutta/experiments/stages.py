@@ -25,7 +25,8 @@ def fig2(context: Context) -> dict[str, Any]:
     """Limit cycles: the sleigh (Fig. 2a, PAPER-NOTES 4) and the swimmer (Fig. 2b)."""
     from kutta.analysis import analyse
     from kutta.experiments.forced import Forcing, forced_sleigh, sleigh_figure, swimmer_figure
-    from kutta.panel.swimmer import SwimmerParams, simulate_forced
+    from kutta.panel.forcing import simulate_forced
+    from kutta.panel.swimmer import SwimmerParams
     from kutta.plotting.common import save_png
     from kutta.sleigh import SleighParams
 

@@ -33,7 +33,8 @@ import numpy as np
 from kutta import checks, fileio
 from kutta._version import __version__
 from kutta.errors import ParameterError
-from kutta.panel.swimmer import SwimmerParams, simulate_forced
+from kutta.panel.forcing import simulate_forced
+from kutta.panel.swimmer import SwimmerParams
 from kutta.parallel.executors import Executor, InProcessExecutor
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params, simulate
 

@@ -40,7 +40,7 @@ import numpy as np
 
 from kutta import checks
 from kutta.errors import ParameterError, SimulationError
-from kutta.panel import kernels, potentials
+from kutta.panel import linalg, potentials, pressure
 from kutta.panel.geometry import Contour
 
 #: Kutta conditions: the paper's equal TE pressures, or equal TE tangential speeds.
@@ -118,8 +118,8 @@ class BodySolver:
         self.cross_tangent = mid[:, 0] * t[:, 1] - mid[:, 1] * t[:, 0]
         source, doublet = potentials.potential_matrices(self.nodes)
         #: (N, N) (1/2 I + D)^-1 and (1/2 I + D)^-1 S, applied by single-threaded kernels.
-        self.inverse = kernels.inverse(0.5 * np.eye(self.count) + doublet)
-        self.inverse_source = kernels.matrix_columns(self.inverse, np.ascontiguousarray(source))
+        self.inverse = linalg.inverse(0.5 * np.eye(self.count) + doublet)
+        self.inverse_source = linalg.matrix_columns(self.inverse, np.ascontiguousarray(source))
         self.source_potential, self.doublet_potential = source, doublet
         self.stencil = potentials.derivative_stencil(c.lengths)
         #: (3, N) normal / tangential components of unit body motions (u, v, omega).
@@ -144,7 +144,7 @@ class BodySolver:
 
     def _apply(self, matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         columns = np.ascontiguousarray(np.reshape(rhs, (self.count, -1)), dtype=np.float64)
-        return kernels.matrix_columns(matrix, columns).reshape(np.shape(rhs))
+        return linalg.matrix_columns(matrix, columns).reshape(np.shape(rhs))
 
     def derivative(self, values: np.ndarray) -> np.ndarray:
         """(..., N) surface derivative d/ds of midpoint values (..., N), not across the TE."""
@@ -307,7 +307,7 @@ class StepSystem:
         self, vel: np.ndarray
     ) -> tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, float, float, float]:
         body = self.body
-        return kernels.evaluate_step(
+        return pressure.evaluate_step(
             vel,
             self.relative_basis,
             self.flow0,

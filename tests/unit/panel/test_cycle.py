@@ -10,7 +10,7 @@ import pytest
 from kutta.analysis import cycle_shape
 from kutta.errors import ParameterError
 from kutta.panel import geometry
-from kutta.panel.swimmer import simulate_forced
+from kutta.panel.forcing import simulate_forced
 
 #: Least-squares harmonics of exact sinusoids sampled at 100 per second: round-off.
 EXACT = 1e-6

@@ -12,7 +12,8 @@ import pytest
 from kutta.errors import ParameterError, SimulationError
 from kutta.panel import geometry
 from kutta.panel.flow import FlowState
-from kutta.panel.swimmer import Swimmer, SwimmerParams, simulate_forced
+from kutta.panel.forcing import simulate_forced
+from kutta.panel.swimmer import Swimmer, SwimmerParams
 
 #: Kelvin's theorem: bound + wake circulation stays 0, to round-off.
 ROUND_OFF = 1e-12
