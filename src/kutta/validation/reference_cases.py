@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from kutta.panel import geometry
+from kutta.panel import DEFAULT_PANELS, geometry
 from kutta.panel.geometry import Contour
 from kutta.panel.loads import added_mass
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
@@ -36,8 +36,6 @@ ENTRY_NAMES = ("m11", "m22", "m66", "m26")
 ADDED_MASS_TOLERANCE = 0.005
 #: Resolution the Joukowski bar is checked at.
 JOUKOWSKI_BAR_PANELS = 200
-#: Default resolution (the swimmer's), checked against the NACA 0018 reference.
-DEFAULT_PANELS = 100
 #: Convergence order the added mass must reach (second order expected of a consistent
 #: panel method on smooth parts; 1.8 allows for the sharp TE's pre-asymptotic range).
 REQUIRED_ORDER = 1.8
