@@ -106,8 +106,8 @@ _CARRIED = tuple(
 )
 
 
-def _copied(value: Any) -> Any:
-    """A copy of an array attribute; other values as they are."""
+def copied(value: Any) -> Any:
+    """A copy of an array (for snapshots of state); other values (None, numbers) as they are."""
     return value.copy() if isinstance(value, np.ndarray) else value
 
 
@@ -148,7 +148,7 @@ class UnsteadyFlow:
 
     def state(self) -> FlowState:
         """A copy of the state that the next steps depend on."""
-        carried = {name: _copied(getattr(self, name)) for name in _CARRIED}
+        carried = {name: copied(getattr(self, name)) for name in _CARRIED}
         return FlowState(
             positions=self.wake.positions.copy(),
             circulations=self.wake.circulations.copy(),
@@ -238,7 +238,6 @@ class UnsteadyFlow:
         self.wake.replace_positions(system.trial_wake)
         if system.shed:
             self.wake.append(positions[-1], solution.shed_circulation)
-        if system.shed:
             u, v, w = np.asarray(velocity, dtype=np.float64)
             local = np.array([u - w * centre_body[1], v + w * centre_body[0]])
             relative = rates[-1] - frames.rotation(heading) @ local

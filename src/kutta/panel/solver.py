@@ -177,6 +177,23 @@ class BodySolver:
         return min(max(length, o.min_shed_length), o.max_shed_length)
 
 
+def backward_difference(
+    dt: float, current: np.ndarray, previous: np.ndarray | None, previous_dt: float
+) -> tuple[float, np.ndarray]:
+    """(rate, history) with d/dt at the new time = ``rate * new - history``.
+
+    BDF2 with variable-step coefficients c0 = (1 + 2 r) / (1 + r), (1 + r), r^2 / (1 + r),
+    r = dt / previous_dt, over the values ``current`` (the last step, ``previous_dt`` long)
+    and ``previous`` (the one before); backward Euler when ``previous`` is None.
+    """
+    if previous is None:
+        return 1.0 / dt, current / dt
+    ratio = dt / previous_dt
+    c0 = (1.0 + 2.0 * ratio) / (1.0 + ratio)
+    old = (1.0 + ratio) * current - (ratio * ratio / (1.0 + ratio)) * previous
+    return c0 / dt, old / dt
+
+
 @dataclass(frozen=True)
 class PotentialHistory:
     """The backward-difference formula of dphi/dt for the step to come (variable step).
@@ -197,12 +214,7 @@ class PotentialHistory:
     ) -> PotentialHistory:
         """The formula for a step of ``dt`` after potentials ``current`` (last step, whose
         size was ``previous_dt``) and ``previous`` (the one before, or None)."""
-        if previous is None:
-            return PotentialHistory(1.0 / dt, current / dt)
-        ratio = dt / previous_dt
-        c0 = (1.0 + 2.0 * ratio) / (1.0 + ratio)
-        old = (1.0 + ratio) * current - (ratio * ratio / (1.0 + ratio)) * previous
-        return PotentialHistory(c0 / dt, old / dt)
+        return PotentialHistory(*backward_difference(dt, current, previous, previous_dt))
 
 
 @dataclass(frozen=True)

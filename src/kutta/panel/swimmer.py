@@ -34,13 +34,13 @@ from kutta.errors import ParameterError, SimulationError
 from kutta.fileio import read_toml_table
 from kutta.frames import rotation, to_world
 from kutta.panel import DEFAULT_PANELS, geometry
-from kutta.panel.flow import UnsteadyFlow, adams_bashforth
+from kutta.panel.flow import UnsteadyFlow, adams_bashforth, copied
 from kutta.panel.geometry import Contour
-from kutta.panel.solver import BodySolver, SolverOptions, StepSystem
+from kutta.panel.solver import BodySolver, SolverOptions, StepSystem, backward_difference
 
 #: Foil shapes selectable by name.
 FOILS = ("naca0018", "joukowski")
-#: Largest Newton iterations per step before the step is refused.
+#: Relative step of the finite-difference Jacobian of the body-fluid iteration.
 _FD_STEP = 1e-7
 #: Iteration after which a step that has not converged rebuilds its Jacobian by finite
 #: differences (the one reused from earlier steps and updated by Broyden may be stale).
@@ -125,11 +125,6 @@ class SwimmerParams:
             raise ParameterError(f"{os.fspath(path)}: {error}") from None
 
 
-def _copy(array: np.ndarray | None) -> np.ndarray | None:
-    """A copy of an optional array."""
-    return None if array is None else array.copy()
-
-
 def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """matrix^-1 rhs for a 3 x 3 system by its adjugate (no LAPACK call per iteration)."""
     (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
@@ -207,11 +202,11 @@ class Swimmer:
         checking that a failed step changes nothing."""
         return {
             "velocity": self._velocity.copy(),
-            "previous_velocity": _copy(self._previous_velocity),
+            "previous_velocity": copied(self._previous_velocity),
             "position": self._position.copy(),
             "heading": self._heading,
-            "last_rate": _copy(self._last_rate),
-            "jacobian": _copy(self._jacobian),
+            "last_rate": copied(self._last_rate),
+            "jacobian": copied(self._jacobian),
             "jacobian_key": self._jacobian_key,
             "force": self._force.copy(),
             "moment": self._moment,
@@ -319,13 +314,11 @@ class Swimmer:
         """(rate, history, guess): dV/dt = rate V - history (BDF2, or backward Euler after
         a reset), and the extrapolated first guess of the new velocity."""
         previous = self._previous_velocity
+        rate, history = backward_difference(h, self._velocity, previous, self.flow.last_dt)
         if previous is None:
-            return 1.0 / h, self._velocity / h, self._velocity.copy()
+            return rate, history, self._velocity.copy()
         ratio = h / self.flow.last_dt
-        c0 = (1.0 + 2.0 * ratio) / (1.0 + ratio)
-        old = (1.0 + ratio) * self._velocity - (ratio * ratio / (1.0 + ratio)) * previous
-        guess = self._velocity + ratio * (self._velocity - previous)
-        return c0 / h, old / h, guess
+        return rate, history, self._velocity + ratio * (self._velocity - previous)
 
     def _residual(
         self, system: StepSystem, velocity: np.ndarray, tau: float, rate: float, history: np.ndarray
@@ -361,7 +354,8 @@ class Swimmer:
     def _attempt(self, tau: float, h: float) -> None:
         """One solver step of ``h``; raises SimulationError, changing nothing, on failure."""
         step = self.flow.steps + 1
-        increment = adams_bashforth(h, self._pose_rate(), self._last_rate, self.flow.last_dt)
+        rate_now = self._pose_rate()
+        increment = adams_bashforth(h, rate_now, self._last_rate, self.flow.last_dt)
         position = self._position + increment[:2]
         heading = self._heading + float(increment[2])
         system = self.flow.prepare(position, heading, self._velocity, np.zeros(2), h)
@@ -396,10 +390,9 @@ class Swimmer:
             raise SimulationError(f"step {step}: non-finite residual in the body equations")
         solution = system.evaluate(velocity)
         system.check(solution, velocity, step)
-        last_rate = self._pose_rate()
         self.flow.commit(system, solution, position, heading, np.zeros(2), velocity)
         self._previous_velocity, self._velocity = self._velocity, velocity
-        self._last_rate = last_rate
+        self._last_rate = rate_now
         self._position, self._heading = position, heading
         self._jacobian, self._jacobian_key = jacobian, key
         self._force, self._moment = solution.force.copy(), solution.moment
