@@ -12,21 +12,12 @@ from kutta.panel import DEFAULT_PANELS
 from kutta.panel.forcing import simulate_forced
 from kutta.panel.swimmer import Swimmer, default_geometry
 from kutta.validation import cases
-from kutta.validation.reference_cases import ALL_CASES, OPEN_CASES
 
 pytestmark = pytest.mark.slow
 
 
-def _marked(case: Callable[[bool], cases.CaseResult]) -> object:
-    reason = OPEN_CASES.get(case.__name__)
-    if reason is None:
-        return case
-    return pytest.param(case, marks=pytest.mark.xfail(reason=reason, strict=True))
-
-
-@pytest.mark.parametrize("case", [_marked(c) for c in ALL_CASES], ids=lambda c: c.__name__)
-def test_full_case_passes(case: Callable[[bool], cases.CaseResult]) -> None:
-    result = case(False)
+def test_full_case_passes(validation_case: Callable[[bool], cases.CaseResult]) -> None:
+    result = validation_case(False)
     assert result.passed, result.row()
 
 
