@@ -1,8 +1,8 @@
 """Loads from the panel solution: steady flow, added mass, fluid impulse.
 
-Pressures come from the unsteady Bernoulli equation for a moving body (VALIDATION.md
-invariant 6), implemented in :mod:`kutta.panel.solver`; this module holds the quantities
-built on them that the validation and the free body need.
+Pressures come from the unsteady Bernoulli equation for a moving body (docs/panel-method.md,
+"Pressure and loads"), implemented in :mod:`kutta.panel.pressure`; this module holds the
+quantities built on them that the validation and the free body need.
 """
 
 from __future__ import annotations

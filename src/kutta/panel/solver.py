@@ -22,8 +22,8 @@ velocity. The paper's Kutta condition, equal pressures on the two TE panels (uns
 Bernoulli, dphi/dt by BDF2), is then one quadratic equation in Gamma_b, solved exactly;
 ``kutta="velocity"`` uses the linear equal-tangential-speed condition instead.
 
-Pressure at a body-fixed control point (VALIDATION.md invariant 6, written with the
-velocity relative to the body w = q - v_b):
+Pressure at a body-fixed control point (the moving-body form, written with the velocity
+relative to the body w = q - v_b, so that the -v_b . grad(phi) term cannot be lost):
 
     p - p_inf = -rho [ dphi/dt|_body + |w|^2 / 2 - |v_b - U|^2 / 2 ],
 

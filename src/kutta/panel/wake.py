@@ -1,7 +1,7 @@
 """The free wake: cored point vortices kept in the inertial (world) frame.
 
 The wake is stored in the world frame whatever the body does (a wake stored in a moving
-frame is one of VALIDATION.md's failure modes). Body-induced velocities are evaluated in
+frame is a known failure mode of panel codes). Body-induced velocities are evaluated in
 the body frame and rotated back.
 """
 

@@ -1,6 +1,6 @@
 """The panel method's validation cases, each a function returning a :class:`CaseResult`.
 
-Reference values are those of VALIDATION.md (copied into docs/panel-method.md); each
+Reference values are the published ones listed in docs/panel-method.md ("Validation"); each
 tolerance sits beside its reason. ``quick=True`` runs a cheaper version of the same check
 (fewer panels or a shorter time) for the fast test suite and ``kutta validate --quick``.
 Pure numpy: figures are drawn from ``arrays`` by :mod:`kutta.plotting.validation`.
@@ -23,10 +23,10 @@ from kutta.panel.solver import BodySolver
 from kutta.panel.swimmer import Swimmer, SwimmerParams
 
 ALPHA = math.radians(5.0)
-#: Exact Wagner function phi(s) (VALIDATION.md).
+#: Exact Wagner function phi(s) (tabulated values).
 WAGNER_S = np.array([0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0])
 WAGNER_PHI = np.array([0.5, 0.5557, 0.6006, 0.6693, 0.7196, 0.7882, 0.8750, 0.9366, 0.9768])
-#: NACA 0018 inviscid CL at 5 degrees, closed TE, 200-400 panels (VALIDATION.md).
+#: NACA 0018 inviscid CL at 5 degrees, closed TE, 200-400 panels (a converged panel value).
 NACA0018_CL = 0.631
 
 
@@ -91,7 +91,7 @@ def karman_trefftz_lift(quick: bool = False) -> CaseResult:
 def joukowski_exact_cp(
     foil: geometry.MappedFoil, alpha: float, samples: int = 400
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(x/c, Cp) of the exact Kutta flow past a Joukowski foil (VALIDATION.md formula)."""
+    """(x/c, Cp) of the exact Kutta flow past a Joukowski foil (conformal-map formula)."""
     radius, a = foil.radius, foil.trailing_edge_z.real / 2.0
     centre = -(radius - a)
     angle = np.linspace(0.0, 2.0 * math.pi, samples + 2)[1:-1]
@@ -143,7 +143,7 @@ def pressure_against_circulation(quick: bool = False) -> CaseResult:
     """NACA 0018 at 5 deg: pressure-integrated CL against Kutta-Joukowski rho U Gamma."""
     panels = 200 if quick else 400
     flow = steady_flow(BodySolver(geometry.naca_symmetric(0.18, panels)), ALPHA)
-    # VALIDATION.md: the two should agree within about 0.5 %
+    # a converged panel method: the two agree within about 0.5 %
     kutta_joukowski = flow.circulation_lift_coefficient
     return relative_case(
         "pressure vs KJ",
@@ -184,7 +184,7 @@ def wagner(quick: bool = False) -> CaseResult:
     errors = np.interp(WAGNER_S[check], s, ratio) / WAGNER_PHI[check] - 1.0
     worst = float(errors[np.argmax(np.abs(errors))])
     arrays = {"s": s, "ratio": ratio, "s_exact": WAGNER_S, "phi_exact": WAGNER_PHI}
-    # VALIDATION.md: a panel method should be within about 3 % for s >= 1; measured 0.3 %
+    # a panel method should be within about 3 % for s >= 1; measured 0.3 %
     description = f"worst relative error of L/L_steady, 1 <= s <= {s_end:g}"
     return CaseResult(
         "wagner",
