@@ -75,3 +75,14 @@ def test_invalid_geometry_is_refused(build: object, message: str) -> None:
     assert callable(build)
     with pytest.raises(ParameterError, match=message):
         build()
+
+
+def test_trailing_edge_spacing_clusters_the_nodes_more_at_the_trailing_edge_only() -> None:
+    te, cosine = (geometry.chord_stations(100, s) for s in ("trailing-edge", "cosine"))
+    assert te[0] == cosine[0] == 1.0
+    assert te[-1] == cosine[-1] == 0.0
+    assert np.all(np.diff(te) < 0.0)
+    # beta = pi u^1.5: the first TE interval shrinks from ~u^2 to ~u^3
+    assert (1.0 - te[1]) < 0.2 * (1.0 - cosine[1])
+    # at the leading edge the two are of the same order (beta stays linear in u there)
+    assert 0.5 < te[-2] / cosine[-2] < 3.0

@@ -192,3 +192,23 @@ def test_a_step_that_fails_at_every_size_raises() -> None:
     swimmer.params = replace(swimmer.params, max_iterations=1)
     with pytest.raises(SimulationError, match="did not converge"):
         swimmer.step(1.0)
+
+
+def test_a_start_from_rest_sheds_smoothly_and_then_keeps_equal_pressures() -> None:
+    """Near rest equal TE pressures do not make the flow leave the TE (the circulation took the
+    wrong sign and grew fourfold per step, and iterations failed at 60 panels): the
+    equal-speed condition is blended in there, and the paper's condition holds afterwards."""
+    swimmer = Swimmer(geometry=geometry.naca_symmetric(0.18, 60))
+    circulations = []
+    for k in range(40):
+        swimmer.step(math.sin(0.1 * k))
+        circulations.append(swimmer.bound_circulation)
+    assert swimmer.retries == 0
+    start = np.array(circulations[1:10])
+    # the flow leaves the TE: circulation of one sign, growing smoothly
+    assert np.all(start > 0.0)
+    assert np.all(np.diff(start) > 0.0)
+    assert 0 < swimmer.flow.kutta_fallbacks < 20
+    solution = swimmer.last_solution
+    assert not solution.kutta_fallback
+    assert abs(solution.kutta_residual) < 1e-9 * float(np.max(np.abs(solution.pressure)))

@@ -1,0 +1,125 @@
+"""Potential kernels, the surface derivative, the fixed-order inverse and the time formulas:
+each against an independent evaluation (quadrature, numpy, polynomials)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from kutta.panel import geometry, linalg, potentials
+from kutta.panel.flow import adams_bashforth
+from kutta.panel.solver import backward_difference
+
+#: Gauss-Legendre quadrature of a smooth integrand, 200 points: round-off level.
+QUADRATURE = 1e-10
+
+
+def _doublet_kernel(
+    point: np.ndarray, start: np.ndarray, end: np.ndarray, s: np.ndarray
+) -> np.ndarray:
+    """dG/dn_Q at ``point`` for Q = start + s (end - start) / |end - start|, G = log r / 2 pi,
+    n the segment's tangent turned clockwise (kutta's outward-normal convention)."""
+    tangent = (end - start) / np.linalg.norm(end - start)
+    normal = np.array([tangent[1], -tangent[0]])
+    q = start[None, :] + s[:, None] * tangent[None, :]
+    d = q - point[None, :]
+    return np.asarray((d @ normal) / (2.0 * math.pi * np.sum(d * d, axis=1)))
+
+
+def test_ray_potentials_equal_quadrature_of_the_doublet_sheet() -> None:
+    start, direction, length = np.array([1.0, 0.0]), np.array([1.0, 0.0]), 0.3
+    points = np.array([[0.5, 0.05], [0.9, -0.02], [1.2, 0.4]])
+    head, rest = potentials.ray_potentials(points, start, direction, length)
+    nodes, weights = np.polynomial.legendre.leggauss(200)
+    s = 0.5 * length * (nodes + 1.0)
+    for k, point in enumerate(points):
+        kernel = _doublet_kernel(point, start, start + length * direction, s)
+        head_q = 0.5 * length * np.sum(weights * (1.0 - s / length) * kernel)
+        ramp_q = 0.5 * length * np.sum(weights * (s / length) * kernel)
+        # the tail beyond the panel to infinity, mapped to t in [0, 1): s = l + t / (1 - t)
+        t = 0.5 * (nodes + 1.0)
+        far = length + t / (1.0 - t)
+        tail_kernel = _doublet_kernel(point, start, start + length * direction, far)
+        tail = 0.5 * np.sum(weights * tail_kernel / (1.0 - t) ** 2)
+        assert head[k] == pytest.approx(head_q, abs=QUADRATURE)
+        assert rest[k] == pytest.approx(ramp_q + tail, abs=QUADRATURE)
+
+
+def test_panel_potentials_equal_quadrature() -> None:
+    contour = geometry.ellipse(0.5, 0.2, 12)
+    source, doublet = potentials.potential_matrices(np.ascontiguousarray(contour.nodes))
+    nodes, weights = np.polynomial.legendre.leggauss(200)
+    i, j = 3, 7
+    start, end = contour.nodes[j], contour.nodes[j + 1]
+    length = float(np.linalg.norm(end - start))
+    s = 0.5 * length * (nodes + 1.0)
+    q = start[None, :] + s[:, None] * ((end - start) / length)[None, :]
+    r = np.linalg.norm(q - contour.midpoints[i][None, :], axis=1)
+    source_q = 0.5 * length * np.sum(weights * np.log(r)) / (2.0 * math.pi)
+    doublet_q = (
+        0.5 * length * np.sum(weights * _doublet_kernel(contour.midpoints[i], start, end, s))
+    )
+    assert source[i, j] == pytest.approx(source_q, abs=QUADRATURE)
+    assert doublet[i, j] == pytest.approx(doublet_q, abs=QUADRATURE)
+    # a closed contour's unit doublet has the principal value 1/2 on its own surface, so
+    # 1/2 I + D maps a constant to itself doubled and the exterior problem is solvable
+    np.testing.assert_allclose(doublet.sum(axis=1), 0.5, atol=1e-12)
+
+
+def test_surface_derivative_is_exact_for_parabolas_and_does_not_cross_the_edge() -> None:
+    lengths = np.random.default_rng(4).uniform(0.5, 2.0, 20)
+    s = np.cumsum(lengths) - 0.5 * lengths
+    values = 3.0 + 2.0 * s - 0.7 * s**2
+    derivative = potentials.surface_derivative(values, *potentials.derivative_stencil(lengths))
+    np.testing.assert_allclose(derivative, 2.0 - 1.4 * s, atol=1e-11)
+    columns, _ = potentials.derivative_stencil(lengths)
+    assert set(columns[0]) == {0, 1, 2}
+    assert set(columns[-1]) == {17, 18, 19}
+
+
+def test_wake_field_local_expansion_agrees_with_the_direct_sum() -> None:
+    contour = geometry.naca_symmetric(0.18, 60)
+    rng = np.random.default_rng(0)
+    vortices = np.vstack([rng.uniform(-6.0, 6.0, (200, 2)), [[1.05, 0.01], [1.3, -0.1]]])
+    strengths = rng.normal(size=vortices.shape[0])
+    direct = potentials.wake_field(vortices, strengths, contour.midpoints, contour.centroid, 1e9)
+    local = potentials.wake_field(vortices, strengths, contour.midpoints, contour.centroid, 1.5)
+    scale = float(np.max(np.abs(direct[0])))
+    np.testing.assert_allclose(local[0], direct[0], atol=1e-8 * scale)
+    offset = local[1] - direct[1]
+    # each vortex's potential is defined up to a constant: the two differ by one
+    np.testing.assert_allclose(offset, offset.mean(), atol=1e-8 * scale)
+    # the velocity is the gradient of the potential: compare along the surface
+    tangents = contour.tangents
+    along = np.einsum("ij,ij->i", direct[0], tangents)
+    steps = np.diff(direct[1])
+    mid = (
+        0.5 * (along[1:] + along[:-1]) * np.linalg.norm(np.diff(contour.midpoints, axis=0), axis=1)
+    )
+    np.testing.assert_allclose(steps[10:20], mid[10:20], rtol=2e-2)
+
+
+def test_fixed_order_inverse_matches_numpy() -> None:
+    matrix = np.random.default_rng(2).normal(size=(40, 40)) + 40.0 * np.eye(40)
+    np.testing.assert_allclose(
+        linalg.inverse(matrix), np.linalg.inv(matrix), rtol=1e-12, atol=1e-15
+    )
+    with pytest.raises(ZeroDivisionError):
+        linalg.inverse(np.zeros((3, 3)))
+
+
+def test_time_formulas_are_exact_on_their_polynomials_with_variable_steps() -> None:
+    f = lambda t: 1.0 + 3.0 * t - 2.0 * t**2  # noqa: E731
+    t0, t1, t2 = 0.0, 0.1, 0.15  # a halved step
+    rate, history = backward_difference(t2 - t1, np.array(f(t1)), np.array(f(t0)), t1 - t0)
+    assert rate * f(t2) - float(history) == pytest.approx(3.0 - 4.0 * t2, abs=1e-12)
+    # backward Euler after a reset
+    rate, history = backward_difference(0.1, np.array(2.0), None, 0.0)
+    assert (rate, float(history)) == (pytest.approx(10.0), pytest.approx(20.0))
+    # Adams-Bashforth 2 integrates a linear rate exactly over an unequal step
+    g = lambda t: 0.5 + 4.0 * t  # noqa: E731
+    increment = adams_bashforth(t2 - t1, np.array(g(t1)), np.array(g(t0)), t1 - t0)
+    exact = 0.5 * (t2 - t1) + 2.0 * (t2**2 - t1**2)
+    assert float(increment) == pytest.approx(exact, abs=1e-14)
