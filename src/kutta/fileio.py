@@ -22,6 +22,16 @@ import numpy as np
 from kutta.errors import ParameterError
 
 
+def _file_mode() -> int:
+    """The mode ``open()`` gives a new file here: 0666 less the process's umask."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+_FILE_MODE = _file_mode()
+
+
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path``; on a clean exit, rename it onto ``path``.
@@ -35,6 +45,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[An
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, _FILE_MODE)  # mkstemp makes 0600; results are for others to read too
         encoding = None if "b" in mode else "utf-8"
         with os.fdopen(fd, mode, encoding=encoding) as handle:
             yield handle
@@ -62,6 +73,28 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def write_json(path: str | os.PathLike[str], obj: Any) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
     write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def append_text(path: str | os.PathLike[str], text: str) -> None:
+    """Append ``text`` to the log file ``path`` in one write (no fsync).
+
+    For logs that are also rewritten atomically from a checkpoint (``metrics.csv``): a
+    writer killed mid-append leaves at most a torn last line, which the next atomic
+    rewrite replaces.
+    """
+    with open(path, "a", encoding="utf-8") as handle:
+        handle.write(text)
+
+
+def read_json_object(path: str | os.PathLike[str], description: str = "file") -> dict[str, Any]:
+    """The JSON object in ``path``; ParameterError naming the file if it is not one."""
+    try:
+        value = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ParameterError(f"cannot read the {description} {path}: {error}") from None
+    if not isinstance(value, dict):
+        raise ParameterError(f"the {description} {path} must hold a JSON object")
+    return value
 
 
 def save_npz(path: str | os.PathLike[str], **arrays: Any) -> None:

@@ -48,6 +48,16 @@ def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Pat
         assert (out / figure).read_bytes()[:4] == b"\x89PNG", figure
     assert (out / "fig3" / "low-speed.toml").is_file()
     assert (out / "surrogate" / "low-pretrain-s0" / "config.toml").is_file()
+    # The swimmer's runs trained during the surrogate stage, beside its runs: the swimmer
+    # stage found every one finished, with its size and wall time from its final checkpoint.
+    swimmer_runs = json.loads((out / "swimmer" / "stage.json").read_text())["summary"]
+    assert set(swimmer_runs) == {"transfer-low-s0", "direct-s0", "transfer-high-s0"}
+    for record in swimmer_runs.values():
+        assert record["reused"] is True
+        assert record["iterations"] == TINY.swimmer_trajectories
+        assert record["seconds"] > 0.0
+    surrogate_runs = json.loads((out / "surrogate" / "stage.json").read_text())["summary"]
+    assert all(record["reused"] is False for record in surrogate_runs.values())
 
     # Killed after the swimmer stage: remove the later markers; only those stages rerun.
     for stage in ("fig678", "fig9"):

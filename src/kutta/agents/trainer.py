@@ -48,7 +48,7 @@ from kutta.agents.networks import Actor, Critic
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
-from kutta.fileio import write_json, write_text
+from kutta.fileio import append_text, write_json, write_text
 from kutta.parallel.executors import Executor
 
 #: Columns of ``metrics.csv`` before the evaluation columns; the last two are wall times.
@@ -131,11 +131,12 @@ def add_to_buffer(buffer: ReplayBuffer, trajectories: list[Trajectory]) -> None:
         buffer.add(t.observations[:-1], t.actions, t.rewards, t.observations[1:], t.terminated)
 
 
-def metrics_csv(rows: list[dict[str, Any]], columns: list[str]) -> str:
+def metrics_csv(rows: list[dict[str, Any]], columns: list[str], header: bool = True) -> str:
     """The metrics rows as CSV text (missing entries blank; floats as repr)."""
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=columns, lineterminator="\n")
-    writer.writeheader()
+    if header:
+        writer.writeheader()
     for row in rows:
         writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
     return text.getvalue()
@@ -399,6 +400,12 @@ def _loop(run: _Run, resume: bool) -> None:
         unit="it",
         dynamic_ncols=True,
     )
+    metrics = run.run_dir / "metrics.csv"
+    columns = run.columns()
+    # Rewritten whole (atomically) here and at every checkpoint, appended row by row in
+    # between: a kill leaves at most rows past the last checkpoint, rewritten on resume.
+    write_text(metrics, metrics_csv(run.rows, columns))
+    saved = -1  # the iteration of the last full checkpoint written by this loop
     try:
         while run.iteration < config.iterations:
             started = time.perf_counter()
@@ -408,7 +415,7 @@ def _loop(run: _Run, resume: bool) -> None:
             row.update(iteration_seconds=seconds, elapsed_seconds=run.elapsed)
             run.rows.append(row)
             run.iteration += 1
-            write_text(run.run_dir / "metrics.csv", metrics_csv(run.rows, run.columns()))
+            append_text(metrics, metrics_csv([row], columns, header=False))
             if writer is not None:
                 for key, value in row.items():
                     if key != "iteration":
@@ -417,7 +424,10 @@ def _loop(run: _Run, resume: bool) -> None:
             bar.update(1)
             if run.iteration % config.checkpoint_every == 0 or run.iteration == config.iterations:
                 run.save()
-        run.save()
+                write_text(metrics, metrics_csv(run.rows, columns))
+                saved = run.iteration
+        if saved != run.iteration:
+            run.save()
         save_checkpoint(run.checkpoint_dir / "final", run.to_checkpoint(full=False))
     finally:
         bar.close()

@@ -33,6 +33,9 @@ def reproduce(
         list[str] | None,
         typer.Option(help="Run only these stages (repeat); default: all, in order."),
     ] = None,
+    progress: Annotated[
+        bool, typer.Option("--progress/--no-progress", help="Progress bars inside the stages.")
+    ] = True,
     executor: ExecutorOption = "auto",
     workers: WorkersOption = None,
     address: AddressOption = None,
@@ -55,5 +58,5 @@ def reproduce(
         raise ParameterError(f"unknown stage(s) {unknown}; allowed: {', '.join(STAGES)}")
     chosen = budget("full" if full else "quick")
     with open_executor(executor, workers, address) as runner:
-        report = run_pipeline(out, chosen, runner, log=typer.echo, stages=stages)
+        report = run_pipeline(out, chosen, runner, log=typer.echo, stages=stages, progress=progress)
     print_json({"report": str(report), "budget": chosen.name, "stages": list(stages)})

@@ -3,29 +3,59 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
+
+from tqdm import tqdm
 
 from kutta.experiments.budgets import Budget
 from kutta.parallel.executors import Executor
 
+T = TypeVar("T")
+
 
 @dataclass
 class Context:
-    """The output directory, the budget, the executor and a logger of one reproduction."""
+    """The output directory, the budget, the executor and a logger of one reproduction.
+
+    ``stages`` are the stages this invocation runs (a stage may start work of a later
+    one early, e.g. the swimmer's training runs beside the surrogate's); ``progress``
+    shows progress bars inside the stages.
+    """
 
     out: Path
     budget: Budget
     executor: Executor
     log: Callable[[str], None]
+    stages: tuple[str, ...] = ()
+    progress: bool = False
 
     def directory(self, stage: str) -> Path:
         """``OUT/<stage>``, created."""
         path = self.out / stage
         path.mkdir(parents=True, exist_ok=True)
         return path
+
+    def finished(self, stage: str) -> bool:
+        """True if ``stage`` has finished in ``out`` with this budget (its marker says so)."""
+        marker = self.out / stage / "stage.json"
+        if not marker.is_file():
+            return False
+        return bool(
+            json.loads(marker.read_text(encoding="utf-8")).get("budget") == self.budget.name
+        )
+
+    def will_run(self, stage: str) -> bool:
+        """True if this invocation is to run ``stage`` and it has not finished yet."""
+        return stage in self.stages and not self.finished(stage)
+
+    def bar(self, items: Iterable[T], label: str, total: int | None = None) -> Iterator[T]:
+        """``items`` with a progress bar labelled ``label`` when progress is on."""
+        yield from tqdm(
+            items, desc=label, total=total, disable=not self.progress, dynamic_ncols=True
+        )
 
     def summary(self, stage: str) -> dict[str, Any]:
         """The summary a finished stage recorded."""

@@ -141,6 +141,13 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
     measured = _run_costs(out, found)
     for key, value in PAPER_COSTS.items():
         lines.append(f"| {key} | {value} | {measured.get(key, 'see benchmarks/RESULTS.md')} |")
+    lines += [
+        "",
+        "Stage times are wall times over every invocation that worked on the stage. When the "
+        "surrogate and swimmer stages run in one invocation, the swimmer's training runs share "
+        "the workers with the surrogate's from the start (each fine-tuning run as soon as its "
+        "surrogate run has finished), so the surrogate stage's time includes them.",
+    ]
     lines += ["", "## Figures", ""]
     lines += [
         f"- `{p.relative_to(out)}`"

@@ -11,7 +11,9 @@ last checkpoint):
    (``budget.seeds`` seeds each) and on the high-speed surrogate with pre-training;
 4. ``fig5``: their learning curves and the trained policy's limit cycles;
 5. ``swimmer``: transfer of both surrogate policies to the swimmer, fine-tuning, and the
-   direct-RL baseline on the swimmer with the same budget;
+   direct-RL baseline on the swimmer with the same budget. When both training stages
+   run, the swimmer's runs start during the ``surrogate`` stage, each as soon as its
+   input exists (the direct runs at once), so no worker idles while work is left;
 6. ``fig678``: the swimmer policies before and after fine-tuning, and the baseline;
 7. ``fig9``: path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer.
 
@@ -21,7 +23,6 @@ last checkpoint):
 from __future__ import annotations
 
 import json
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from typing import Any
 from kutta._version import __version__
 from kutta.experiments.budgets import Budget
 from kutta.experiments.context import Context
+from kutta.experiments.progress import StageClock
 from kutta.experiments.report import write_report
 from kutta.experiments.stages import STAGES as STAGE_FUNCTIONS
 from kutta.fileio import write_json
@@ -39,27 +41,29 @@ STAGES = tuple(STAGE_FUNCTIONS)
 
 
 def run_stage(context: Context, name: str, stage: Callable[[Context], dict[str, Any]]) -> bool:
-    """Run ``stage`` unless its marker shows it finished with this budget; True if it ran."""
+    """Run ``stage`` unless its marker shows it finished with this budget; True if it ran.
+
+    The marker's ``seconds`` is the stage's wall time over every invocation that worked
+    on it (a killed and resumed stage counts both; :class:`~.progress.StageClock`).
+    """
     marker = context.out / name / "stage.json"
-    if marker.is_file():
+    if context.finished(name):
         recorded = json.loads(marker.read_text(encoding="utf-8"))
-        if recorded.get("budget") == context.budget.name:
-            context.log(f"[{name}] done earlier ({recorded['seconds']:.0f} s): reused")
-            return False
+        context.log(f"[{name}] done earlier ({recorded['seconds']:.0f} s): reused")
+        return False
     context.log(f"[{name}] running")
-    started = time.perf_counter()
-    summary = stage(context)
-    seconds = time.perf_counter() - started
+    with StageClock(context.out / name / "wall.json") as clock:
+        summary = stage(context)
     write_json(
         marker,
         {
             "budget": context.budget.name,
             "kutta_version": __version__,
-            "seconds": seconds,
+            "seconds": clock.seconds,
             "summary": summary,
         },
     )
-    context.log(f"[{name}] finished in {seconds:.0f} s")
+    context.log(f"[{name}] finished in {clock.seconds:.0f} s")
     return True
 
 
@@ -69,9 +73,15 @@ def reproduce(
     executor: Executor | None = None,
     log: Callable[[str], None] = print,
     stages: tuple[str, ...] = STAGES,
+    progress: bool = False,
 ) -> Path:
-    """Run the pipeline's ``stages`` into ``out`` and write ``out/report.md``; return its path."""
-    context = Context(Path(out), budget, executor or InProcessExecutor(), log)
+    """Run the pipeline's ``stages`` into ``out`` and write ``out/report.md``; return its path.
+
+    ``progress`` shows a bar inside each stage (training iterations, evaluations).
+    """
+    context = Context(
+        Path(out), budget, executor or InProcessExecutor(), log, tuple(stages), progress
+    )
     context.out.mkdir(parents=True, exist_ok=True)
     write_json(context.out / "budget.json", {"budget": budget.as_dict(), "stages": list(stages)})
     for name in stages:

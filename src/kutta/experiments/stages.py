@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,7 @@ import numpy as np
 from kutta.agents.config import CURVE_TARGETS, EVALUATION_TARGETS, TrainConfig, load_config
 from kutta.experiments import runs
 from kutta.experiments.context import Context
+from kutta.experiments.progress import TrainingProgress
 from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
 
 
@@ -112,16 +114,50 @@ def _surrogate_jobs(context: Context) -> dict[str, TrainJob]:
     return jobs
 
 
-def _run_jobs(context: Context, stage: str, jobs: dict[str, TrainJob]) -> dict[str, Any]:
-    """Run a stage's named training jobs side by side; their results by name."""
-    context.directory(stage)
-    results = run_all(list(jobs.values()), context.executor)
-    return dict(zip(jobs, results, strict=True))
+def _run_jobs(
+    context: Context,
+    label: str,
+    jobs: dict[str, TrainJob],
+    needs: dict[str, str] | None = None,
+) -> dict[str, Any]:
+    """Run named training jobs side by side, longest first; their results by name.
+
+    ``needs[name]`` names the job whose checkpoint job ``name`` starts from; it waits for
+    it when both are here (when only ``name`` is, its input finished earlier).
+    """
+    names = list(jobs)
+    position = {name: i for i, name in enumerate(names)}
+    after = [
+        [position[needed]] if (needed := (needs or {}).get(name)) in position else []
+        for name in names
+    ]
+    progress = TrainingProgress(
+        label,
+        [(Path(job.run_dir), job.config.iterations) for job in jobs.values()],
+        context.progress,
+    )
+    with progress:
+        results = run_all(list(jobs.values()), context.executor, after)
+    return dict(zip(names, results, strict=True))
 
 
 def surrogate(context: Context) -> dict[str, Any]:
-    """DPG on the fitted surrogates: pre-trained and randomly initialised (Fig. 5a/5b)."""
-    return _run_jobs(context, runs.SURROGATE_STAGE, _surrogate_jobs(context))
+    """DPG on the fitted surrogates: pre-trained and randomly initialised (Fig. 5a/5b).
+
+    When the swimmer stage is to run too, its training runs share the workers from the
+    start (each transfer as soon as its surrogate run finishes); the swimmer stage then
+    finds them finished.
+    """
+    jobs = _surrogate_jobs(context)
+    label = runs.SURROGATE_STAGE
+    beside: dict[str, TrainJob] = {}
+    needs: dict[str, str] = {}
+    if context.will_run(runs.SWIMMER_STAGE):
+        beside, needs = _swimmer_jobs(context)
+        label = f"{runs.SURROGATE_STAGE} + {runs.SWIMMER_STAGE}"
+    context.directory(runs.SURROGATE_STAGE)
+    results = _run_jobs(context, label, {**jobs, **beside}, needs)
+    return {name: results[name] for name in jobs}
 
 
 def _curve_summary(run_dirs: list[str], column: str) -> dict[str, Any]:
@@ -172,30 +208,29 @@ def fig5(context: Context) -> dict[str, Any]:
             band=bands,
         )
         save_png(figure, directory / f"fig5ab-u{target:g}.png")
-    for seed in seeds:
-        for init in ("pretrain", "random"):
-            report = evaluate_policy(
-                runs.best_checkpoint(
-                    trained / runs.run_name(runs.surrogate_family("low", init), seed)
-                ),
-                "sleigh",
-                list(EVALUATION_TARGETS),
-                low_fit,
-                context.budget.evaluation_seconds,
-                context.budget.evaluation_seconds / 2,
-                executor=context.executor,
+    policies = [(seed, init) for seed in seeds for init in ("pretrain", "random")]
+    for seed, init in context.bar(policies, "[fig5] evaluations", len(policies)):
+        report = evaluate_policy(
+            runs.best_checkpoint(trained / runs.run_name(runs.surrogate_family("low", init), seed)),
+            "sleigh",
+            list(EVALUATION_TARGETS),
+            low_fit,
+            context.budget.evaluation_seconds,
+            context.budget.evaluation_seconds / 2,
+            executor=context.executor,
+        )
+        summary["trained"][f"{init}-s{seed}"] = report.metrics
+        if seed == 0:
+            write_evaluation(
+                report,
+                directory / f"fig5cd-{init}",
+                title=f"trained on the low-speed surrogate ({init})",
             )
-            summary["trained"][f"{init}-s{seed}"] = report.metrics
-            if seed == 0:
-                write_evaluation(
-                    report,
-                    directory / f"fig5cd-{init}",
-                    title=f"trained on the low-speed surrogate ({init})",
-                )
     return summary
 
 
-def _swimmer_jobs(context: Context) -> dict[str, TrainJob]:
+def _swimmer_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str]]:
+    """The swimmer stage's runs by name, and the surrogate run each transfer starts from."""
     budget, directory = context.budget, context.out / runs.SWIMMER_STAGE
     sizes = {
         "iterations": budget.swimmer_trajectories,
@@ -205,7 +240,7 @@ def _swimmer_jobs(context: Context) -> dict[str, TrainJob]:
     for seed in range(budget.seeds):
         planned += [(runs.transfer_family("low"), "low", seed), (runs.DIRECT, "", seed)]
     planned.append((runs.transfer_family("high"), "high", 0))
-    jobs = {}
+    jobs, needs = {}, {}
     for family, fit, seed in planned:
         name = runs.run_name(family, seed)
         if fit:
@@ -214,15 +249,18 @@ def _swimmer_jobs(context: Context) -> dict[str, TrainJob]:
             base = load_config("transfer")
             init = dataclasses.replace(base.init, checkpoint=str(best))
             config = _config("transfer", **sizes, init=init, seed=seed)
+            needs[name] = source
         else:
             config = _config("direct-swimmer", **sizes, seed=seed)
         jobs[name] = TrainJob(config, str(directory / name))
-    return jobs
+    return jobs, needs
 
 
 def swimmer(context: Context) -> dict[str, Any]:
     """Fine-tuning on the swimmer from both surrogates, and direct RL on the swimmer."""
-    return _run_jobs(context, runs.SWIMMER_STAGE, _swimmer_jobs(context))
+    jobs, needs = _swimmer_jobs(context)
+    context.directory(runs.SWIMMER_STAGE)
+    return _run_jobs(context, runs.SWIMMER_STAGE, jobs, needs)
 
 
 def _low_frequency_fraction(trace: Any, transient: float) -> float:
@@ -259,7 +297,7 @@ def fig678(context: Context) -> dict[str, Any]:
         tuned = runs.run_name(runs.transfer_family(fit), seed)
         policies[tuned] = swimmer_runs / tuned
     summary: dict[str, Any] = {"evaluations": {}, "burst_and_coast": {}}
-    for name, run in policies.items():
+    for name, run in context.bar(policies.items(), "[fig678] policies", len(policies)):
         report = evaluate_policy(
             runs.best_checkpoint(run),
             "swimmer",
@@ -309,16 +347,16 @@ def fig9(context: Context) -> dict[str, Any]:
     directory = context.directory("fig9")
     summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
     settings = TrackingSettings("swimmer", max_seconds=context.budget.tracking_seconds)
-    for seed in range(context.budget.seeds):
+    cases = [(seed, name) for seed in range(context.budget.seeds) for name in BUILTIN_PATHS]
+    for seed, name in context.bar(cases, "[fig9] paths", len(cases)):
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
-        for name in BUILTIN_PATHS:
-            record = track_to_directory(
-                runs.best_checkpoint(run),
-                name,
-                directory / name if seed == 0 else directory / f"s{seed}" / name,
-                settings=settings,
-            )
-            summary[name][f"s{seed}"] = record["metrics"]
+        record = track_to_directory(
+            runs.best_checkpoint(run),
+            name,
+            directory / name if seed == 0 else directory / f"s{seed}" / name,
+            settings=settings,
+        )
+        summary[name][f"s{seed}"] = record["metrics"]
     return summary
 
 

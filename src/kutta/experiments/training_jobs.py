@@ -12,6 +12,7 @@ import numpy as np
 
 from kutta.agents.config import TrainConfig
 from kutta.errors import ParameterError
+from kutta.fileio import read_json_object
 from kutta.parallel.executors import Executor
 
 
@@ -29,27 +30,66 @@ class TrainJob:
 
 
 def run_train_job(job: TrainJob) -> dict[str, Any]:
-    """Run (or resume, or reuse) one training run; return where it ended."""
+    """Run (or resume, or reuse) one training run; return where it ended.
+
+    The summary comes from the run's final checkpoint whether the run finished now or
+    earlier: iterations, best reward and its iteration, and ``seconds``, the run's wall
+    time summed over every invocation that worked on it.
+    """
     from kutta.agents.trainer import train
 
     run_dir = Path(job.run_dir)
     final = run_dir / "checkpoints" / "final"
-    if final.is_dir():
-        return {"run_dir": str(run_dir), "reused": True}
-    config = dataclasses.replace(job.config, progress_bar=False)
-    result = train(config, run_dir, resume=(run_dir / "config.toml").is_file())
+    reused = final.is_dir()
+    if not reused:
+        config = dataclasses.replace(job.config, progress_bar=False)
+        train(config, run_dir, resume=(run_dir / "config.toml").is_file())
+    state = read_json_object(final / "state.json", "final checkpoint state")
     return {
         "run_dir": str(run_dir),
-        "reused": False,
-        "iterations": result.iterations,
-        "best_reward": result.best_reward,
-        "best_iteration": result.best_iteration,
+        "reused": reused,
+        "iterations": int(state["iteration"]),
+        "best_reward": state.get("best_reward"),
+        "best_iteration": state.get("best_iteration"),
+        "seconds": state.get("elapsed_seconds"),
     }
 
 
-def run_all(jobs: list[TrainJob], executor: Executor) -> list[dict[str, Any]]:
-    """Run the jobs side by side on ``executor`` (each run itself is in-process)."""
-    return executor.map(run_train_job, jobs)
+#: Rough seconds per unit of work of a training run on one core (benchmarks/RESULTS.md):
+#: one DPG update, one simulated second of a sleigh episode and of a swimmer episode.
+#: They only order the runs (longest first); nothing depends on their accuracy.
+COST_PER_UPDATE = 0.012
+COST_PER_SLEIGH_SECOND = 3e-5
+COST_PER_SWIMMER_SECOND = 6e-3
+
+
+def estimated_seconds(config: TrainConfig) -> float:
+    """A rough wall time [s] of the run ``config`` on one core, to schedule longest first."""
+    simulated = COST_PER_SLEIGH_SECOND
+    if config.environment.backend == "swimmer":
+        simulated = COST_PER_SWIMMER_SECOND
+    episodes = float(config.trajectories_per_iteration)
+    if config.evaluate_every:
+        episodes += len(config.evaluation_targets) / config.evaluate_every
+    per_iteration = (
+        episodes * config.environment.episode_seconds * simulated
+        + config.updates_per_iteration * COST_PER_UPDATE
+    )
+    return config.iterations * per_iteration
+
+
+def run_all(
+    jobs: list[TrainJob],
+    executor: Executor,
+    after: list[list[int]] | None = None,
+) -> list[dict[str, Any]]:
+    """Run the jobs side by side on ``executor``, longest first (each run is in-process).
+
+    ``after[i]`` lists the jobs whose results job i needs (e.g. the checkpoint it starts
+    from); it starts only once they have finished.
+    """
+    cost = [estimated_seconds(job.config) for job in jobs]
+    return executor.map_scheduled(run_train_job, jobs, after=after, cost=cost)
 
 
 def read_metrics(run_dir: str | Path, column: str) -> tuple[np.ndarray, np.ndarray]:

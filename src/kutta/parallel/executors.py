@@ -5,6 +5,8 @@ from __future__ import annotations
 import abc
 import multiprocessing
 import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent import futures
 from concurrent.futures.process import BrokenProcessPool
@@ -12,6 +14,7 @@ from typing import Any, TypeVar
 
 from kutta import checks
 from kutta.errors import KuttaError, ParameterError
+from kutta.parallel.schedule import Schedule
 from kutta.parallel.threads import pin_worker_threads, single_threaded_environment
 
 T = TypeVar("T")
@@ -27,15 +30,37 @@ class WorkerError(KuttaError, RuntimeError):
     """An item failed on every attempt; the message names the item and the last error."""
 
 
+#: Called with an item's index and result as soon as it finishes (e.g. a progress bar).
+OnDone = Callable[[int, Any], None]
+
+
 class Executor(abc.ABC):
     """Maps a function over items, returning results in the items' order."""
 
     #: Number of items that run at the same time.
     workers: int = 1
 
-    @abc.abstractmethod
     def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
         """``[function(item) for item in items]``, computed by this executor's workers."""
+        return self.map_scheduled(function, items)
+
+    @abc.abstractmethod
+    def map_scheduled(
+        self,
+        function: Callable[[T], R],
+        items: Sequence[T],
+        after: Sequence[Sequence[int]] | None = None,
+        cost: Sequence[float] | None = None,
+        on_done: OnDone | None = None,
+    ) -> list[R]:
+        """:meth:`map` with dependencies and priorities (:class:`~.schedule.Schedule`).
+
+        Item i starts only after every item in ``after[i]`` has finished; among the items
+        that may start, the one with the largest ``cost[i]`` goes first. At most
+        :attr:`workers` items run at once, so a long item that becomes ready late still
+        starts before the short ones queued earlier. ``on_done(i, result)`` is called
+        in this process as each item finishes. Results are in the items' order.
+        """
 
     def close(self) -> None:  # noqa: B027 - most executors hold nothing to release
         """Release the workers (idempotent)."""
@@ -48,25 +73,40 @@ class Executor(abc.ABC):
 
 
 class InProcessExecutor(Executor):
-    """Runs every item in this process, in order (the default for one worker)."""
+    """Runs every item in this process, one after another (the default for one worker)."""
 
     def __init__(self, retries: int = DEFAULT_RETRIES) -> None:
         self.retries = checked_retries(retries)
         self.workers = 1
 
-    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
-        results: list[R] = []
-        for index, item in enumerate(items):
-            for attempt in range(self.retries + 1):
-                try:
-                    results.append(function(item))
-                    break
-                except ParameterError:
-                    raise  # refused input fails the same way every time: report it as it is
-                except KuttaError as error:
-                    if attempt == self.retries:
-                        raise WorkerError(failure_message(index, attempt + 1, error)) from error
-        return results
+    def map_scheduled(
+        self,
+        function: Callable[[T], R],
+        items: Sequence[T],
+        after: Sequence[Sequence[int]] | None = None,
+        cost: Sequence[float] | None = None,
+        on_done: OnDone | None = None,
+    ) -> list[R]:
+        schedule = Schedule(len(items), after, cost)
+        results: dict[int, R] = {}
+        while not schedule.finished:
+            index = schedule.pop()
+            results[index] = self._attempts(function, items[index], index)
+            schedule.finish(index)
+            if on_done is not None:
+                on_done(index, results[index])
+        return [results[i] for i in range(len(items))]
+
+    def _attempts(self, function: Callable[[T], R], item: T, index: int) -> R:
+        for attempt in range(self.retries + 1):
+            try:
+                return function(item)
+            except ParameterError:
+                raise  # refused input fails the same way every time: report it as it is
+            except KuttaError as error:
+                if attempt == self.retries:
+                    raise WorkerError(failure_message(index, attempt + 1, error)) from error
+        raise AssertionError("unreachable")  # the loop returns or raises
 
 
 class ProcessPoolExecutor(Executor):
@@ -75,7 +115,8 @@ class ProcessPoolExecutor(Executor):
     Workers are started with the ``spawn`` method and live as long as the executor, so
     their start-up (importing kutta, loading compiled kernels) is paid once. When a
     worker dies mid-item the pool is rebuilt and only the unfinished items run again;
-    finished results are kept.
+    finished results are kept. A worker whose parent process dies (killed, even by
+    SIGKILL) exits within a second (:func:`_watch_parent`): nothing is left orphaned.
     """
 
     def __init__(
@@ -97,41 +138,66 @@ class ProcessPoolExecutor(Executor):
                     max_workers=self.workers,
                     mp_context=multiprocessing.get_context("spawn"),
                     initializer=_start_worker,
-                    initargs=(self.warm_up,),
+                    initargs=(self.warm_up, os.getpid()),
                 )
         return self._pool
 
-    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
+    def map_scheduled(
+        self,
+        function: Callable[[T], R],
+        items: Sequence[T],
+        after: Sequence[Sequence[int]] | None = None,
+        cost: Sequence[float] | None = None,
+        on_done: OnDone | None = None,
+    ) -> list[R]:
+        schedule = Schedule(len(items), after, cost)
         results: dict[int, R] = {}
         attempts = dict.fromkeys(range(len(items)), 0)
-        pending = list(range(len(items)))
-        while pending:
+        running: dict[futures.Future[R], int] = {}
+        while not schedule.finished:
             pool = self._ensure_pool()
-            submitted = {pool.submit(function, items[i]): i for i in pending}
-            pending = []
+            while schedule.has_ready() and len(running) < self.workers:
+                index = schedule.pop()
+                running[pool.submit(function, items[index])] = index
+            done, _ = futures.wait(running, return_when=futures.FIRST_COMPLETED)
             broken = False
-            last: BaseException
-            for future in futures.as_completed(submitted):
-                index = submitted[future]
+            for future in done:
+                index = running.pop(future)
                 try:
                     results[index] = future.result()
-                    continue
                 except BrokenProcessPool as error:
-                    broken, last = True, error
+                    broken = True
+                    self._retry_or_raise(schedule, attempts, index, error, wait=False)
                 except ParameterError:
                     self._discard_pool(wait=True)
                     raise  # refused input fails the same way every time: report it as it is
-                except Exception as error:  # reported with the item below
-                    last = error
-                attempts[index] += 1
-                if attempts[index] > self.retries:
-                    self._discard_pool(wait=not broken)
-                    raise WorkerError(failure_message(index, attempts[index], last)) from last
-                pending.append(index)
-            if broken:
+                except Exception as error:  # reported with the item
+                    self._retry_or_raise(schedule, attempts, index, error, wait=True)
+                else:
+                    schedule.finish(index)
+                    if on_done is not None:
+                        on_done(index, results[index])
+            if broken:  # every item still on the broken pool fails too: run them again
+                for future, index in running.items():
+                    future.cancel()
+                    schedule.requeue(index)
+                running.clear()
                 self._discard_pool(wait=False)
-            pending.sort()
         return [results[i] for i in range(len(items))]
+
+    def _retry_or_raise(
+        self,
+        schedule: Schedule,
+        attempts: dict[int, int],
+        index: int,
+        error: BaseException,
+        wait: bool,
+    ) -> None:
+        attempts[index] += 1
+        if attempts[index] > self.retries:
+            self._discard_pool(wait=wait)
+            raise WorkerError(failure_message(index, attempts[index], error)) from error
+        schedule.requeue(index)
 
     def _discard_pool(self, wait: bool) -> None:
         if self._pool is not None:
@@ -142,11 +208,34 @@ class ProcessPoolExecutor(Executor):
         self._discard_pool(wait=True)
 
 
-def _start_worker(warm_up: Callable[[], object] | None) -> None:
-    """Initializer of a pool worker: one compute thread, then the optional warm-up."""
+def _start_worker(warm_up: Callable[[], object] | None, parent: int) -> None:
+    """Initializer of a pool worker: a parent watch, one compute thread, the warm-up."""
+    _watch_parent(parent)
     pin_worker_threads()
     if warm_up is not None:
         warm_up()
+
+
+#: Seconds between a worker's checks that its parent process still lives.
+PARENT_POLL_SECONDS = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    """Exit this worker as soon as the process ``parent`` is gone.
+
+    A daemon thread polls the parent pid: once this process has been re-parented (the
+    parent died without shutting the pool down, e.g. by SIGKILL), the worker exits at
+    once, so no 400 MB worker outlives the run that started it. Linux's
+    ``PR_SET_PDEATHSIG`` is not used: it fires when the *thread* that forked the worker
+    exits, which for a pool is not the parent's lifetime.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="kutta-parent-watch", daemon=True).start()
 
 
 def checked_retries(value: Any) -> int:

@@ -12,7 +12,14 @@ from typing import Any, TypeVar
 
 from kutta import checks
 from kutta.errors import ParameterError
-from kutta.parallel.executors import Executor, WorkerError, checked_retries, failure_message
+from kutta.parallel.executors import (
+    Executor,
+    OnDone,
+    WorkerError,
+    checked_retries,
+    failure_message,
+)
+from kutta.parallel.schedule import Schedule
 from kutta.parallel.threads import THREAD_VARIABLES
 
 T = TypeVar("T")
@@ -60,21 +67,37 @@ class RayExecutor(Executor):
             num_cpus=1, max_retries=self.retries, retry_exceptions=True
         )(_call)
 
-    def map(self, function: Callable[[T], R], items: Sequence[T]) -> list[R]:
-        references = [self._remote.remote(function, item, self.warm_up) for item in items]
-        results: list[R] = []
-        for index, reference in enumerate(references):
+    def map_scheduled(
+        self,
+        function: Callable[[T], R],
+        items: Sequence[T],
+        after: Sequence[Sequence[int]] | None = None,
+        cost: Sequence[float] | None = None,
+        on_done: OnDone | None = None,
+    ) -> list[R]:
+        schedule = Schedule(len(items), after, cost)
+        results: dict[int, R] = {}
+        running: dict[Any, int] = {}
+        while not schedule.finished:
+            while schedule.has_ready() and len(running) < self.workers:
+                index = schedule.pop()
+                running[self._remote.remote(function, items[index], self.warm_up)] = index
+            (reference,), _ = self._ray.wait(list(running), num_returns=1)
+            index = running.pop(reference)
             try:
-                results.append(self._ray.get(reference))
+                results[index] = self._ray.get(reference)
             except Exception as error:  # Ray wraps worker deaths and task errors
-                for pending in references[index + 1 :]:
+                for pending in running:
                     self._ray.cancel(pending)
                 cause = getattr(error, "cause", None)  # RayTaskError wraps the task's own error
                 original = cause if isinstance(cause, BaseException) else error
                 if isinstance(original, ParameterError):
                     raise original from error
                 raise WorkerError(failure_message(index, self.retries + 1, original)) from error
-        return results
+            schedule.finish(index)
+            if on_done is not None:
+                on_done(index, results[index])
+        return [results[i] for i in range(len(items))]
 
     def close(self) -> None:
         if self._started_here and self._ray.is_initialized():

@@ -33,3 +33,23 @@ def refuse_input(value: int) -> int:
     if value == 1:
         raise ParameterError("u_target must lie within [0, 10.0], got -1.0")
     return value
+
+
+def log_start_and_finish(item: tuple[int, str, float]) -> int:
+    """Append ``start i`` and ``end i`` to a log file around a sleep of ``item[2]`` s."""
+    import time
+
+    index, log, seconds = item
+    with open(log, "a", encoding="utf-8") as handle:
+        handle.write(f"start {index}\n")
+    time.sleep(seconds)
+    with open(log, "a", encoding="utf-8") as handle:
+        handle.write(f"end {index}\n")
+    return index
+
+
+def sleep_and_report_pid(seconds: float) -> int:
+    import time
+
+    time.sleep(seconds)
+    return os.getpid()

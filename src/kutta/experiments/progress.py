@@ -1,0 +1,137 @@
+"""Progress and wall time of ``kutta reproduce``'s stages, resumable.
+
+:class:`TrainingProgress` shows one bar over the iterations of every training run of a
+stage, with tqdm's estimate of the time left. The runs execute in pool workers (or on
+Ray), so the bar does not ask them: a thread in this process counts the rows of each
+run's ``metrics.csv`` once a second. :class:`StageClock` keeps a stage's wall time across
+invocations: it rewrites ``OUT/<stage>/wall.json`` every few seconds, so the time of a
+reproduction killed mid-stage is counted when it resumes (to within one interval).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import TracebackType
+
+from tqdm import tqdm
+
+from kutta.fileio import read_json_object, write_json
+
+#: Seconds between the progress thread's looks at the runs' metrics files.
+POLL_SECONDS = 1.0
+#: Seconds between rewrites of a stage's ``wall.json``.
+CLOCK_SECONDS = 10.0
+
+
+def finished_iterations(run_dir: Path) -> int:
+    """Iterations a training run has logged: the data rows of its ``metrics.csv``."""
+    try:
+        data = (run_dir / "metrics.csv").read_bytes()
+    except OSError:
+        return 0
+    return max(0, data.count(b"\n") - 1)
+
+
+class _Ticker:
+    """A daemon thread calling ``tick`` every ``seconds`` until stopped (and once at stop)."""
+
+    def __init__(self, seconds: float) -> None:
+        self._seconds = seconds
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="kutta-progress", daemon=True)
+
+    def tick(self) -> None:
+        raise NotImplementedError
+
+    def _run(self) -> None:
+        while not self._stop.wait(self._seconds):
+            self.tick()
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.tick()
+
+
+class TrainingProgress(_Ticker):
+    """One bar over the iterations of ``runs``: (run directory, iterations it will reach).
+
+    Use as a context manager around the stage's training; disabled, it does nothing.
+    """
+
+    def __init__(self, label: str, runs: Sequence[tuple[Path, int]], enabled: bool) -> None:
+        super().__init__(POLL_SECONDS)
+        self._runs = [(Path(run_dir), int(total)) for run_dir, total in runs]
+        self._enabled = enabled
+        self._bar: tqdm[None] | None = None
+        self._label = label
+
+    def _count(self) -> int:
+        return sum(min(finished_iterations(d), total) for d, total in self._runs)
+
+    def tick(self) -> None:
+        if self._bar is not None:
+            self._bar.n = self._count()
+            self._bar.refresh()
+
+    def __enter__(self) -> TrainingProgress:
+        if self._enabled and self._runs:
+            self._bar = tqdm(
+                total=sum(total for _, total in self._runs),
+                initial=self._count(),  # resumed runs: the rate counts only new work
+                desc=f"[{self._label}] {len(self._runs)} runs",
+                unit="it",
+                dynamic_ncols=True,
+            )
+            self.start()
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        if self._bar is not None:
+            self.stop()
+            self._bar.close()
+
+
+class StageClock(_Ticker):
+    """A stage's wall time [s] summed over every invocation, kept in ``path``."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(CLOCK_SECONDS)
+        self._path = path
+        self._earlier = 0.0
+        if path.is_file():
+            self._earlier = float(read_json_object(path).get("seconds", 0.0))
+        self._started = time.perf_counter()
+
+    @property
+    def seconds(self) -> float:
+        """Wall time of the stage so far, earlier invocations included."""
+        return self._earlier + time.perf_counter() - self._started
+
+    def tick(self) -> None:
+        write_json(self._path, {"seconds": self.seconds})
+
+    def __enter__(self) -> StageClock:
+        self._path.parent.mkdir(parents=True, exist_ok=True)
+        self._started = time.perf_counter()
+        self.start()
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        self.stop()
