@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from kutta import checks
+from kutta import checks, fileio
 from kutta.errors import ParameterError
 from kutta.fileio import atomic_open, load_npz, save_npz, write_json, write_text
 
@@ -65,3 +67,24 @@ def test_npz_round_trip_without_pickle(tmp_path: Path) -> None:
         load_npz(tmp_path / "obj.npz")
     write_json(tmp_path / "j.json", {"b": 1, "a": [1, 2]})
     assert (tmp_path / "j.json").read_text().startswith("{\n")
+
+
+def test_written_files_are_readable_by_others_as_open_would_make_them(tmp_path: Path) -> None:
+    umask = os.umask(0o022)
+    os.umask(umask)
+    fileio.write_text(tmp_path / "a.txt", "x")
+    fileio.save_npz(tmp_path / "b.npz", x=np.zeros(2))
+    for name in ("a.txt", "b.npz"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o666 & ~umask
+
+
+def test_json_objects_are_read_with_errors_naming_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "state.json"
+    path.write_text("[1, 2]")
+    with pytest.raises(ParameterError, match=r"state\.json must hold a JSON object"):
+        fileio.read_json_object(path, "state")
+    path.write_text('{"a": ')
+    with pytest.raises(ParameterError, match=r"cannot read the state .*state\.json"):
+        fileio.read_json_object(path, "state")
+    path.write_text('{"a": 1}')
+    assert fileio.read_json_object(path) == {"a": 1}

@@ -113,11 +113,13 @@ class StageClock(_Ticker):
         if path.is_file():
             self._earlier = float(read_json_object(path).get("seconds", 0.0))
         self._started = time.perf_counter()
+        self._stopped: float | None = None
 
     @property
     def seconds(self) -> float:
-        """Wall time of the stage so far, earlier invocations included."""
-        return self._earlier + time.perf_counter() - self._started
+        """Wall time of the stage so far (until the block ended), earlier invocations included."""
+        end = time.perf_counter() if self._stopped is None else self._stopped
+        return self._earlier + end - self._started
 
     def tick(self) -> None:
         write_json(self._path, {"seconds": self.seconds})
@@ -134,4 +136,5 @@ class StageClock(_Ticker):
         error: BaseException | None,
         trace: TracebackType | None,
     ) -> None:
+        self._stopped = time.perf_counter()
         self.stop()

@@ -1,0 +1,44 @@
+"""Stage progress and wall time: counted from the runs' files, kept across invocations."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from kutta.experiments.progress import StageClock, TrainingProgress, finished_iterations
+
+
+def test_finished_iterations_counts_metric_rows(tmp_path: Path) -> None:
+    assert finished_iterations(tmp_path) == 0  # no metrics.csv yet
+    (tmp_path / "metrics.csv").write_text("iteration,reward\n")
+    assert finished_iterations(tmp_path) == 0
+    (tmp_path / "metrics.csv").write_text("iteration,reward\n0,1.0\n1,2.0\n")
+    assert finished_iterations(tmp_path) == 2
+
+
+def test_training_progress_sums_runs_capped_at_their_totals(tmp_path: Path) -> None:
+    runs = []
+    for name, rows, total in (("a", 3, 5), ("b", 9, 4)):
+        run = tmp_path / name
+        run.mkdir()
+        (run / "metrics.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(rows)))
+        runs.append((run, total))
+    with TrainingProgress("stage", runs, enabled=True) as progress:
+        assert progress._bar is not None
+        assert progress._bar.total == 9
+        assert progress._bar.n == 3 + 4
+    with TrainingProgress("stage", runs, enabled=False) as quiet:
+        assert quiet._bar is None
+
+
+def test_stage_clock_adds_the_time_of_earlier_invocations(tmp_path: Path) -> None:
+    path = tmp_path / "stage" / "wall.json"
+    with StageClock(path) as first:
+        time.sleep(0.05)
+    assert json.loads(path.read_text())["seconds"] >= 0.05
+    earlier = first.seconds
+    with StageClock(path) as second:  # a resumed stage: the clock goes on from there
+        time.sleep(0.05)
+    assert second.seconds >= earlier + 0.05
+    assert json.loads(path.read_text())["seconds"] >= earlier + 0.05
