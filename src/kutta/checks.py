@@ -7,6 +7,8 @@ field, the value it got and what is allowed, and returns the value as a float ot
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -78,3 +80,53 @@ def finite_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.nda
     if not np.all(np.isfinite(array)):
         raise ParameterError(f"{name} must be finite everywhere, got non-finite entries")
     return array
+
+
+def output_directory(name: str, path: str | os.PathLike[str]) -> Path:
+    """``path`` as a directory kutta may create or write into, else ParameterError.
+
+    Refused before any work: an existing file, a path under a file, and a place whose
+    nearest existing directory is not writable.
+    """
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ParameterError(f"{name} {str(target)!r} is a file, not a directory")
+    ancestor = target
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ParameterError(f"{name} {str(target)!r} lies under the file {str(ancestor)!r}")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ParameterError(f"{name} {str(target)!r}: {str(ancestor)!r} is not writable")
+    return target
+
+
+def output_file(name: str, path: str | os.PathLike[str]) -> Path:
+    """``path`` as a file kutta may write (not a directory, in a writable place)."""
+    target = Path(path)
+    if target.is_dir():
+        raise ParameterError(f"{name} {str(target)!r} is a directory, not a file")
+    output_directory(f"the directory of {name}", target.parent)
+    return target
+
+
+def input_file(name: str, path: str | os.PathLike[str]) -> Path:
+    """``path`` as an existing regular file, else ParameterError."""
+    source = Path(path)
+    if source.is_dir():
+        raise ParameterError(f"{name} {str(source)!r} is a directory, not a file")
+    if not source.is_file():
+        raise ParameterError(f"{name} {str(source)!r} does not exist")
+    return source
+
+
+def analysis_window(name: str, window: float, duration: float, period: float) -> float:
+    """A limit-cycle window [s]: at least one forcing ``period`` and at most ``duration``."""
+    window = positive(name, window)
+    if window > duration:
+        raise ParameterError(f"{name} must be <= --duration ({duration:g} s), got {window:g}")
+    if window < period:
+        raise ParameterError(
+            f"{name} must cover at least one forcing period ({period:.4g} s), got {window:g}"
+        )
+    return window

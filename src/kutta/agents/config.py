@@ -27,7 +27,7 @@ from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.pretrain import PretrainSettings
 from kutta.envs.spec import BACKENDS, EnvironmentSpec
-from kutta.envs.task import TaskConfig
+from kutta.envs.task import TARGET_SPEED_MAX, TaskConfig
 from kutta.errors import ParameterError
 from kutta.fileio import read_toml
 from kutta.sleigh import DEFAULT_SUBSTEPS
@@ -186,6 +186,39 @@ class TrainConfig:
             checks.non_negative("evaluation_targets", v) for v in self.evaluation_targets
         )
         object.__setattr__(self, "evaluation_targets", targets)
+
+
+def check_resolved(config: TrainConfig) -> None:
+    """Check what a run will use before it writes anything, naming the config key.
+
+    Beyond each field's own check: the environment can be built (the sleigh's parameter
+    file, the swimmer table's keys and values), every target speed lies in the task's
+    range, and a checkpoint to start from exists.
+
+    Raises:
+        ParameterError: naming the key, the value and what is allowed.
+    """
+    table = "environment.swimmer" if config.environment.backend == "swimmer" else "environment"
+    try:
+        config.environment.spec()
+    except ParameterError as error:
+        raise ParameterError(f"[{table}] {error}") from None
+    for key, values in (
+        ("evaluation_targets", config.evaluation_targets),
+        ("pretrain.u_target", (config.pretrain.u_target,)),
+    ):
+        for value in values:
+            if not 0.0 <= value <= TARGET_SPEED_MAX:
+                raise ParameterError(
+                    f"{key} must lie within [0, {TARGET_SPEED_MAX}] BL/s, got {value!r}"
+                )
+    if config.init.actor == "checkpoint":
+        where = Path(config.init.checkpoint)
+        if not all((where / name).is_file() for name in ("weights.npz", "state.json")):
+            raise ParameterError(
+                f"init.checkpoint: {where} is not a checkpoint (a directory with weights.npz "
+                "and state.json, e.g. RUN/checkpoints/best)"
+            )
 
 
 #: What the two swimmer stages share: one trajectory per iteration, Gaussian exploration,

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from kutta import checks
 from kutta.agents.buffer import ReplayBuffer
 from kutta.agents.checkpoint import (
     Checkpoint,
@@ -42,7 +43,13 @@ from kutta.agents.checkpoint import (
     save_checkpoint,
     torch_rng_state,
 )
-from kutta.agents.config import EVALUATION_SEED, TrainConfig, config_to_toml, load_config
+from kutta.agents.config import (
+    EVALUATION_SEED,
+    TrainConfig,
+    check_resolved,
+    config_to_toml,
+    load_config,
+)
 from kutta.agents.dpg import Learner, update
 from kutta.agents.networks import Actor, Critic
 from kutta.agents.pretrain import PretrainResult, pretrain
@@ -307,8 +314,6 @@ def _iteration(run: _Run) -> dict[str, Any]:
 
 def _check_resumable(config: TrainConfig, run_dir: Path) -> None:
     saved = run_dir / "config.toml"
-    if not saved.is_file():
-        raise ParameterError(f"cannot resume: {saved} does not exist")
     previous = load_config(config.stage, saved)
     ignored = {"progress_bar", "tensorboard", "iterations"}
     differing = [
@@ -342,14 +347,20 @@ def train(
     ``executor`` runs the iterations' rollouts (in-process when omitted); the results do
     not depend on it (the rollout layer's chunks are fixed).
 
+    A ``resume`` of a directory that holds no run yet (a run killed before it wrote its
+    ``config.toml``, or a new directory) starts the run: there is nothing to lose.
+
     Raises:
-        ParameterError: if ``run_dir`` already holds a run and ``resume`` is False, or the
-            configuration of a resumed run differs from the one it started with.
+        ParameterError: if the configuration is not usable (:func:`check_resolved`, before
+            anything is written), ``run_dir`` already holds a run and ``resume`` is False,
+            or the configuration of a resumed run differs from the one it started with.
     """
+    check_resolved(config)
+    checks.output_directory("the run directory", run_dir)
     torch.set_num_threads(1)  # tiny networks: threads cost more than they give
     run_dir = Path(run_dir)
     latest = _latest_checkpoint(run_dir)
-    if resume:
+    if resume and (run_dir / "config.toml").is_file():
         _check_resumable(config, run_dir)
     elif latest is not None or (run_dir / "metrics.csv").exists():
         raise ParameterError(f"{run_dir} already holds a run: pass --resume or another --out")

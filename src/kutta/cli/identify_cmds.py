@@ -41,6 +41,7 @@ def dataset(
     ] = 0.0,
 ) -> None:
     """Record the transitions (s, tau, s_next) of tau = A sin t from rest (paper eq. 11 data)."""
+    checks.output_file("--out", out)
     if backend not in BACKENDS:
         raise ParameterError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     amplitude = checks.finite("--amplitude", amplitude)
@@ -79,6 +80,7 @@ def fit(
         raise ParameterError(f"fit takes one or two data sets, got {len(files)}")
     if method not in METHODS:
         raise ParameterError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+    checks.output_directory("--out", out)
     datasets = [load_dataset(path) for path in files]
     report = fit_report(files, datasets, method)
     write_fit_report(report, out)  # everything is computed: only now write

@@ -25,6 +25,8 @@ def validate(
     """Run the panel method's validation cases; exit non-zero if one fails."""
     from kutta.validation.reference_cases import ALL_CASES
 
+    if out is not None:
+        checks.output_directory("--out", out)
     results = []
     for case in ALL_CASES:
         started = time.perf_counter()
@@ -71,10 +73,9 @@ def swim(
     from kutta.experiments.forced import Forcing, run_swimmer
     from kutta.panel.swimmer import FOILS
 
+    checks.output_directory("--out", out)
     duration = checks.positive("--duration", duration)
-    window = checks.positive("--window", window)
-    if window > duration:
-        raise ParameterError(f"--window must be <= --duration ({duration}), got {window}")
+    window = checks.analysis_window("--window", window, duration, 2.0 * math.pi)
     if foil not in FOILS:
         raise ParameterError(f"--foil must be one of {', '.join(FOILS)}, got {foil!r}")
     forcing = Forcing(

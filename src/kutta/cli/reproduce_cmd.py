@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kutta import checks
 from kutta.cli.app import (
     AddressOption,
     ExecutorOption,
@@ -56,6 +57,7 @@ def reproduce(
     unknown = [name for name in stages if name not in STAGES]
     if unknown:
         raise ParameterError(f"unknown stage(s) {unknown}; allowed: {', '.join(STAGES)}")
+    checks.output_directory("--out", out)
     chosen = budget("full" if full else "quick")
     with open_executor(executor, workers, address) as runner:
         report = run_pipeline(out, chosen, runner, log=typer.echo, stages=stages, progress=progress)

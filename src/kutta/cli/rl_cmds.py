@@ -55,9 +55,12 @@ def train(
     The episodes of an iteration run on the chosen executor; the result is the same on
     every executor and worker count.
     """
-    from kutta.agents.config import load_config
+    from kutta.agents.config import check_resolved, load_config
     from kutta.agents.trainer import train as run_training
 
+    checks.output_directory("--out", out)
+    if config is not None:
+        checks.input_file("--config", config)
     if resume and config is None and (out / "config.toml").is_file():
         config = out / "config.toml"
     resolved = load_config(stage, config, list(set_ or []))
@@ -65,6 +68,7 @@ def train(
         resolved = dataclasses.replace(resolved, seed=seed)
     if not progress:
         resolved = dataclasses.replace(resolved, progress_bar=False)
+    check_resolved(resolved)  # before any worker starts or any file is written
     with open_executor(executor, workers, address) as runner:
         result = run_training(resolved, out, resume=resume, executor=runner)
     print_json(
@@ -101,6 +105,7 @@ def evaluate(
     from kutta.agents.config import EVALUATION_TARGETS
     from kutta.experiments.evaluation import evaluate_policy, write_evaluation
 
+    checks.output_directory("--out", out)
     targets = u_target if u_target else list(EVALUATION_TARGETS)
     seconds = checks.positive("--seconds", seconds)
     if not 0.0 <= transient < seconds:
@@ -132,6 +137,7 @@ def plot_runs(
     from kutta.plotting.common import save_png
     from kutta.plotting.learning import learning_curves
 
+    checks.output_file("--out", out)
     curves = {run.name: read_metrics(run, column) for run in runs}
     save_png(learning_curves(curves, ylabel=column), out)
     print_json({"figure": str(out), "runs": [str(r) for r in runs]})

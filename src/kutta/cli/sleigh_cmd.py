@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -9,7 +10,6 @@ import typer
 
 from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
-from kutta.errors import ParameterError
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams
 
 
@@ -40,11 +40,15 @@ def sleigh(
     """Simulate tau = A sin(f t) from rest; write trajectory (npz, csv), Fig. 2a and summary."""
     from kutta.experiments.forced import Forcing, run_sleigh
 
+    checks.output_directory("--out", out)
+    if params is not None:
+        checks.input_file("--params", params)
     parameters = SleighParams.from_toml(params) if params else SleighParams.preset(preset)
     duration = checks.positive("--duration", duration)
     window = duration / 2.0 if window is None else checks.positive("--window", window)
-    if window > duration:
-        raise ParameterError(f"--window must be <= --duration ({duration}), got {window}")
+    checks.analysis_window(
+        "--window", window, duration, 2.0 * math.pi / checks.positive("--frequency", frequency)
+    )
     forcing = Forcing(
         checks.finite("--amplitude", amplitude),
         checks.positive("--frequency", frequency),

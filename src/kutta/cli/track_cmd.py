@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from kutta import checks
 from kutta.cli.app import CheckpointArgument, app, print_json, reports_errors
 
 _PATH_HELP = (
@@ -48,6 +49,7 @@ def track(
     """
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
+    checks.output_directory("--out", out)
     settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
     report = track_to_directory(checkpoint, path, out, speeds, settings)
     if json_output:

@@ -25,6 +25,7 @@ from kutta.envs.task import TaskConfig
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.errors import ParameterError
 from kutta.panel import DEFAULT_PANELS
+from kutta.panel.geometry import check_panels
 from kutta.panel.swimmer import FOILS, SwimmerParams
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
@@ -57,7 +58,7 @@ class EnvironmentSpec:
                 f"params must be a SleighParams or a SwimmerParams, got {self.params!r}"
             )
         checks.positive_int("substeps", self.substeps)
-        checks.positive_int("panels", self.panels)
+        check_panels(self.panels)
         if self.foil not in FOILS:
             raise ParameterError(f"foil must be one of {FOILS}, got {self.foil!r}")
 
@@ -124,7 +125,11 @@ class EnvironmentSpec:
 
 
 def _task(settings: dict[str, Any]) -> TaskConfig:
-    try:
-        return TaskConfig(**settings)
-    except TypeError as error:
-        raise ParameterError(f"unknown environment setting: {error}") from None
+    known = {f.name for f in dataclasses.fields(TaskConfig)}
+    unknown = sorted(set(settings) - known)
+    if unknown:
+        raise ParameterError(
+            f"unknown environment setting(s) {', '.join(unknown)}; allowed: "
+            f"{', '.join(sorted(known))}"
+        )
+    return TaskConfig(**settings)

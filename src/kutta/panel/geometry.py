@@ -151,7 +151,8 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _check_panels(panels: int) -> int:
+def check_panels(panels: object) -> int:
+    """``panels`` if it is an even whole number >= :data:`MIN_PANELS`, else ParameterError."""
     count = checks.positive_int("panels", panels)
     if count < MIN_PANELS or count % 2:
         raise ParameterError(f"panels must be an even number >= {MIN_PANELS}, got {count}")
@@ -160,7 +161,7 @@ def _check_panels(panels: int) -> int:
 
 def chord_stations(panels: int, spacing: str) -> np.ndarray:
     """(panels // 2 + 1,) chord stations x/c from the TE (1) to the LE (0) of one surface."""
-    count = _check_panels(panels) // 2
+    count = check_panels(panels) // 2
     if spacing not in SPACINGS:
         raise ParameterError(f"spacing must be one of {SPACINGS}, got {spacing!r}")
     beta = np.linspace(0.0, math.pi, count + 1)
@@ -211,7 +212,7 @@ def ellipse(
     """
     a = checks.positive("semi_axis_x", semi_axis_x)
     b = checks.positive("semi_axis_y", semi_axis_y)
-    count = _check_panels(panels)
+    count = check_panels(panels)
     if spacing == "uniform":
         angle = np.linspace(0.0, 2.0 * math.pi, count + 1)
     else:
