@@ -13,6 +13,8 @@ import json
 import os
 import tempfile
 import tomllib
+import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -105,9 +107,29 @@ def save_npz(path: str | os.PathLike[str], **arrays: Any) -> None:
 
 
 def load_npz(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
-    """Load every array of an ``.npz`` file into memory, refusing pickled objects."""
-    with np.load(path, allow_pickle=False) as data:
-        return {key: data[key] for key in data.files}
+    """Load every array of an ``.npz`` file into memory, refusing pickled objects.
+
+    Raises:
+        ParameterError: naming the file, if it is missing, truncated, not an ``.npz``
+            archive, or holds object (pickled) arrays.
+    """
+    try:
+        with open(path, "rb") as handle:  # closed on every error below, too
+            data = np.load(handle, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError("a single .npy array, not an .npz archive")
+            with data:
+                return {key: data[key] for key in data.files}
+    except FileNotFoundError:
+        raise ParameterError(f"{path} does not exist") from None
+    except ValueError as error:
+        if "pickle" in str(error) or "Object arrays" in str(error):
+            reason = "not an .npz archive of plain arrays (object or pickled data is refused)"
+        else:
+            reason = f"not a readable .npz archive ({error})"
+        raise ParameterError(f"{path} is {reason}") from None
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+        raise ParameterError(f"{path} is damaged or truncated ({error})") from None
 
 
 def read_toml(path: str | os.PathLike[str], description: str) -> dict[str, Any]:

@@ -17,14 +17,17 @@ file                content
 Only ``weights.npz`` and ``state.json`` are required (a "best" or a pre-training
 checkpoint has no buffer). Files load with ``numpy.load(allow_pickle=False)`` and
 ``json``. A checkpoint is written into a hidden temporary directory, each file atomically
-(:mod:`kutta.fileio`), then renamed into place: a killed writer leaves no half checkpoint.
+(:mod:`kutta.fileio`); the checkpoint's name is a relative symbolic link to that directory,
+switched in one rename (:func:`save_checkpoint`): a killed writer leaves no half checkpoint
+and no moment without one. Loading names the file and what is wrong with it.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
+import glob
 import os
+import secrets
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +40,7 @@ from kutta.agents.buffer import ReplayBuffer
 from kutta.agents.fitting import AdamState
 from kutta.agents.networks import StateDict
 from kutta.errors import ParameterError
-from kutta.fileio import load_npz, save_npz, write_json
+from kutta.fileio import load_npz, read_json_object, save_npz, write_json
 
 
 @dataclass
@@ -60,65 +63,137 @@ class Checkpoint:
 
 
 def save_checkpoint(directory: str | os.PathLike[str], checkpoint: Checkpoint) -> Path:
-    """Write ``checkpoint`` to ``directory`` (replacing it) and return the path."""
+    """Write ``checkpoint`` to ``directory`` (replacing it in one rename) and return the path.
+
+    The files go into a new hidden directory ``.<name>.<token>`` beside ``directory``;
+    ``directory`` itself is a relative symbolic link to it, switched by one atomic
+    rename, so a reader (or a kill) at any moment sees the old checkpoint or the new one,
+    never none. The parent directory is fsynced after the switch.
+    """
     target = Path(directory)
-    staging = target.with_name(f".{target.name}.staging")
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir(parents=True)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    content = target.with_name(f".{target.name}.{secrets.token_hex(6)}")
+    content.mkdir()
     weights = {
         f"{role}.{key}": value
         for role, net in checkpoint.networks.items()
         for key, value in net.items()
     }
-    save_npz(staging / "weights.npz", **weights)
+    save_npz(content / "weights.npz", **weights)
     state = dict(checkpoint.state)
     if checkpoint.optimizers:
         moments: dict[str, np.ndarray] = {}
         for role, adam in checkpoint.optimizers.items():
             moments[f"{role}.first_moment"] = adam.first_moment
             moments[f"{role}.second_moment"] = adam.second_moment
-        save_npz(staging / "optimizer.npz", **moments)
+        save_npz(content / "optimizer.npz", **moments)
         state["adam_steps"] = {role: adam.step for role, adam in checkpoint.optimizers.items()}
     if checkpoint.buffer is not None:
-        save_npz(staging / "buffer.npz", **checkpoint.buffer.state_arrays())
+        save_npz(content / "buffer.npz", **checkpoint.buffer.state_arrays())
     if checkpoint.torch_rng is not None:
-        save_npz(staging / "rng.npz", torch=checkpoint.torch_rng)
-    write_json(staging / "state.json", state)
-    old = target.with_name(f".{target.name}.old")
-    shutil.rmtree(old, ignore_errors=True)
-    if target.exists():
-        os.replace(target, old)
-    os.replace(staging, target)
-    shutil.rmtree(old, ignore_errors=True)
+        save_npz(content / "rng.npz", torch=checkpoint.torch_rng)
+    write_json(content / "state.json", state)
+    previous = target.resolve() if target.is_symlink() else None
+    if target.exists() and not target.is_symlink():  # a checkpoint of an earlier layout
+        os.replace(target, target.with_name(f".{target.name}.{secrets.token_hex(6)}.old"))
+    link = target.with_name(f".{target.name}.link")
+    with contextlib.suppress(FileNotFoundError):
+        link.unlink()
+    link.symlink_to(content.name)
+    os.replace(link, target)  # the switch: one rename
+    _fsync_directory(target.parent)
+    for stale in target.parent.glob(f".{glob.escape(target.name)}.*"):
+        if stale.resolve() != content.resolve() and stale != link:
+            _remove_tree(stale)
+    if previous is not None and previous != content.resolve():
+        _remove_tree(previous)
     return target
 
 
+def _fsync_directory(directory: Path) -> None:
+    """Flush a directory's entries (the renames in it) to disk."""
+    descriptor = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def _remove_tree(path: Path) -> None:
+    if path.is_symlink() or path.is_file():
+        path.unlink(missing_ok=True)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
 def load_checkpoint(directory: str | os.PathLike[str]) -> Checkpoint:
-    """Read a checkpoint directory written by :func:`save_checkpoint`."""
+    """Read a checkpoint directory written by :func:`save_checkpoint`.
+
+    Raises:
+        ParameterError: naming the file, if the checkpoint is incomplete, a file is
+            damaged, or an array does not fit kutta's networks or buffer.
+    """
     source = Path(directory)
     for required in ("weights.npz", "state.json"):
         if not (source / required).is_file():
             raise ParameterError(f"{source} is not a kutta checkpoint: it has no {required}")
-    try:
-        state = json.loads((source / "state.json").read_text(encoding="utf-8"))
-    except json.JSONDecodeError as error:
-        raise ParameterError(f"{source / 'state.json'}: not valid JSON ({error})") from None
+    state = read_json_object(source / "state.json", "checkpoint state")
     networks: dict[str, StateDict] = {}
     for key, value in load_npz(source / "weights.npz").items():
         role, _, name = key.partition(".")
         networks.setdefault(role, {})[name] = value
+    _check_networks(source / "weights.npz", networks)
     optimizers: dict[str, AdamState] = {}
     if (source / "optimizer.npz").is_file():
         moments = load_npz(source / "optimizer.npz")
-        for role, step in state.get("adam_steps", {}).items():
-            optimizers[role] = AdamState(
-                moments[f"{role}.first_moment"], moments[f"{role}.second_moment"], int(step)
-            )
+        try:
+            for role, step in state.get("adam_steps", {}).items():
+                optimizers[role] = AdamState(
+                    _vector(moments[f"{role}.first_moment"]),
+                    _vector(moments[f"{role}.second_moment"]),
+                    int(step),
+                )
+        except (KeyError, TypeError, ValueError) as error:
+            raise ParameterError(f"{source / 'optimizer.npz'} does not fit: {error}") from None
     buffer = None
     if (source / "buffer.npz").is_file():
-        buffer = ReplayBuffer.from_state_arrays(load_npz(source / "buffer.npz"))
-    torch_rng = load_npz(source / "rng.npz")["torch"] if (source / "rng.npz").is_file() else None
+        try:
+            buffer = ReplayBuffer.from_state_arrays(load_npz(source / "buffer.npz"))
+        except (TypeError, ValueError, IndexError) as error:
+            raise ParameterError(f"{source / 'buffer.npz'} does not fit: {error}") from None
+    torch_rng = (
+        load_npz(source / "rng.npz").get("torch") if (source / "rng.npz").is_file() else None
+    )
     return Checkpoint(networks, state, optimizers, buffer, torch_rng)
+
+
+def _vector(array: np.ndarray) -> np.ndarray:
+    if array.ndim != 1 or not np.issubdtype(array.dtype, np.floating):
+        raise ValueError(f"Adam moments must be 1-d float arrays, got {array.dtype} {array.shape}")
+    return np.asarray(array, dtype=np.float64)
+
+
+def _check_networks(path: Path, networks: dict[str, StateDict]) -> None:
+    """ParameterError naming ``path`` unless each network's arrays fit kutta's Actor/Critic."""
+    from kutta.agents.networks import Actor, Critic
+
+    expected = {"actor": Actor().numpy_state(), "critic": Critic().numpy_state()}
+    for role, state in networks.items():
+        shapes = expected.get(role.removeprefix("best_"))
+        if shapes is None:
+            raise ParameterError(f"{path} holds an unknown network {role!r}")
+        if set(state) != set(shapes):
+            raise ParameterError(
+                f"{path}: network {role!r} must hold {sorted(shapes)}, got {sorted(state)}"
+            )
+        for key, value in state.items():
+            if value.shape != shapes[key].shape or not np.issubdtype(value.dtype, np.floating):
+                raise ParameterError(
+                    f"{path}: {role}.{key} must be a float array of shape "
+                    f"{shapes[key].shape}, got {value.dtype} {value.shape}"
+                )
+            if not np.all(np.isfinite(value)):
+                raise ParameterError(f"{path}: {role}.{key} holds non-finite values")
 
 
 def torch_rng_state() -> np.ndarray:
@@ -132,6 +207,11 @@ def restore_torch_rng(state: np.ndarray) -> None:
 
 
 def remove_checkpoint(directory: str | os.PathLike[str]) -> None:
-    """Delete a checkpoint directory (missing is fine)."""
-    with contextlib.suppress(FileNotFoundError):
-        shutil.rmtree(directory)
+    """Delete a checkpoint: its link and the directory it points to (missing is fine)."""
+    path = Path(directory)
+    if path.is_symlink():
+        content = path.resolve()
+        path.unlink()
+        _remove_tree(content)
+    elif path.exists():
+        _remove_tree(path)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +54,7 @@ from kutta.agents.networks import Actor, Critic
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
-from kutta.fileio import append_text, write_json, write_text
+from kutta.fileio import append_text, read_json_object, write_json, write_text
 from kutta.parallel.executors import Executor
 
 #: Columns of ``metrics.csv`` before the evaluation columns; the last two are wall times.
@@ -329,11 +328,23 @@ def _check_resumable(config: TrainConfig, run_dir: Path) -> None:
 
 
 def _latest_checkpoint(run_dir: Path) -> Path | None:
-    pointer = run_dir / "checkpoints" / "latest.json"
-    if not pointer.is_file():
-        return None
-    name = str(json.loads(pointer.read_text(encoding="utf-8"))["checkpoint"])
-    return run_dir / "checkpoints" / name
+    """The checkpoint to resume from: the one ``latest.json`` names, else the newest.
+
+    A missing or damaged ``latest.json`` (a run killed while writing it on a file system
+    without atomic renames, or edited by hand) falls back to the newest
+    ``iteration-*`` checkpoint, so nothing finished is lost.
+    """
+    directory = run_dir / "checkpoints"
+    pointer = directory / "latest.json"
+    if pointer.is_file():
+        try:
+            name = read_json_object(pointer, "checkpoint pointer").get("checkpoint")
+        except ParameterError:
+            name = None
+        if isinstance(name, str) and name.startswith("iteration-") and (directory / name).is_dir():
+            return directory / name
+    kept = sorted(p for p in directory.glob("iteration-*") if p.is_dir())
+    return kept[-1] if kept else None
 
 
 def train(

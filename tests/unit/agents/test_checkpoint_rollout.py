@@ -49,7 +49,9 @@ def test_checkpoint_round_trip_without_pickle(tmp_path) -> None:  # type: ignore
     again = np.random.default_rng()
     again.bit_generator.state = loaded.state["rng"]
     assert again.random() == rng.random()
-    assert not list(tmp_path.glob(".ckpt*"))  # no staging directory left behind
+    # The name is a link to the one content directory; nothing else is left behind.
+    assert (tmp_path / "ckpt").is_symlink()
+    assert list(tmp_path.glob(".ckpt*")) == [(tmp_path / "ckpt").resolve()]
     with pytest.raises(ParameterError, match="not a kutta checkpoint"):
         load_checkpoint(tmp_path)
 
