@@ -66,6 +66,27 @@ def interval(name: str, value: Any) -> tuple[float, float]:
     return low_f, high_f
 
 
+def numbers(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float64 array of any shape, refusing what is not made of numbers.
+
+    None, strings, booleans and arrays of them (or of objects) are refused by name; the
+    values are not checked for finiteness (see :func:`finite_array`).
+    """
+    if value is None or isinstance(value, str | bytes | bool | np.bool_):
+        raise ParameterError(f"{name} must be a number or an array of numbers, got {value!r}")
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{name} must be a number or an array of numbers, got {value!r}"
+        ) from None
+    if array.dtype.kind not in "iuf":
+        raise ParameterError(
+            f"{name} must be a number or an array of numbers, got {value!r} ({array.dtype})"
+        )
+    return array.astype(np.float64)
+
+
 def finite_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.ndarray:
     """Return ``value`` as a float64 array of the given shape (``None`` matches any length)."""
     try:
@@ -121,12 +142,13 @@ def input_file(name: str, path: str | os.PathLike[str]) -> Path:
 
 
 def analysis_window(name: str, window: float, duration: float, period: float) -> float:
-    """A limit-cycle window [s]: at least one forcing ``period`` and at most ``duration``."""
+    """A limit-cycle window [s]: two forcing periods at least (the period is measured
+    between upward zero crossings of omega), and at most ``duration``."""
     window = positive(name, window)
     if window > duration:
         raise ParameterError(f"{name} must be <= --duration ({duration:g} s), got {window:g}")
-    if window < period:
+    if window < 2.0 * period:
         raise ParameterError(
-            f"{name} must cover at least one forcing period ({period:.4g} s), got {window:g}"
+            f"{name} must cover at least two forcing periods ({2.0 * period:.4g} s), got {window:g}"
         )
     return window

@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import os
 import tempfile
 import tomllib
@@ -21,7 +22,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from kutta.errors import ParameterError
+from kutta.errors import ParameterError, SimulationError
 
 
 def _file_mode() -> int:
@@ -73,8 +74,38 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 
 
 def write_json(path: str | os.PathLike[str], obj: Any) -> None:
-    """Write ``obj`` as indented JSON to ``path`` atomically."""
-    write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    """Write ``obj`` as indented, strict JSON to ``path`` atomically.
+
+    Raises:
+        SimulationError: if ``obj`` holds NaN or an infinity (strict JSON has neither; a
+            non-finite result is a failed computation, not a number to record). Nothing
+            is written; the message names the first such entry.
+    """
+    try:
+        text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False)
+    except ValueError:
+        where = _non_finite_entry(obj, "")
+        raise SimulationError(
+            f"refusing to write {path}: {where or 'an entry'} is not a finite number"
+        ) from None
+    write_text(path, text + "\n")
+
+
+def _non_finite_entry(obj: Any, where: str) -> str | None:
+    """The key path (``a.b[2]``) of the first NaN or infinity in ``obj``, or None."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return where or "the value"
+    if isinstance(obj, dict):
+        for key, value in obj.items():
+            found = _non_finite_entry(value, f"{where}.{key}" if where else str(key))
+            if found:
+                return found
+    if isinstance(obj, list | tuple):
+        for index, value in enumerate(obj):
+            found = _non_finite_entry(value, f"{where}[{index}]")
+            if found:
+                return found
+    return None
 
 
 def append_text(path: str | os.PathLike[str], text: str) -> None:

@@ -67,11 +67,11 @@ CASES: dict[str, tuple[list[str], str]] = {
     ),
     "sleigh window below a period": (
         ["sleigh", "--out", "run", "--duration", "10", "--window", "0.05"],
-        "--window must cover at least one forcing period",
+        "--window must cover at least two forcing periods",
     ),
     "swim window below a period": (
         ["swim", "--out", "run", "--duration", "2", "--window", "0.05"],
-        "--window must cover at least one forcing period",
+        "--window must cover at least two forcing periods",
     ),
     "evaluate --out under a file": (
         ["evaluate", "ckpt", "--out", "file/x"],

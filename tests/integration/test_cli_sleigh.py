@@ -68,7 +68,7 @@ def test_params_file_overrides_preset(tmp_path: Path) -> None:
             "--params",
             str(params),
             "--duration",
-            "20",
+            "30",
             "--out",
             str(tmp_path / "o"),
             "--json",

@@ -1,12 +1,16 @@
-"""A tiny sleigh run against its stored summary, bit for bit.
+"""A tiny sleigh run against its stored summary, to a round-off tolerance.
 
 Three DPG iterations of the surrogate stage on the Chaplygin sleigh (episodes, the one
 rollout loop, the EnvironmentSpec, the replay buffer, the Adam fits, the curriculum, an
 evaluation and the checkpoints), then one rollout chunk of the final actor with Gaussian
-exploration. Every number of its summary is compared as text with
-``tests/data/sleigh_quick_summary.json``: a refactor that changes one bit of the training
-fails here. The swimmer is left out on purpose (its physics changes under the panel-method
-work; the reproduction compares it).
+exploration. Every number of its summary is compared with
+``tests/data/sleigh_quick_summary.json`` to :data:`RELATIVE_TOLERANCE`: a refactor that
+changes what the training computes fails here. The comparison is not bit for bit because
+numba compiles the kernels for the host CPU with fastmath (the vector width decides how a
+sum is split), so two CPUs of the same kind but different instruction sets (AVX2 or
+AVX-512) differ in the last digits; a real change moves the numbers by far more. The
+swimmer is left out on purpose (its physics changes under the panel-method work; the
+reproduction compares it).
 
 After an intentional change of the numbers, regenerate the file and commit it with the
 change that explains it::
@@ -17,7 +21,6 @@ change that explains it::
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import sys
 import tempfile
@@ -56,9 +59,17 @@ SETTINGS = [
 ]
 
 
-def _digest(array: np.ndarray) -> str:
-    """SHA-256 of the array's float64 bytes (C order)."""
-    return hashlib.sha256(np.ascontiguousarray(array, dtype=np.float64).tobytes()).hexdigest()
+#: Relative tolerance of the comparison: round-off between CPUs is about 1e-11 here.
+RELATIVE_TOLERANCE = 1e-8
+#: Absolute floor of the comparison, for numbers near zero.
+ABSOLUTE_TOLERANCE = 1e-10
+
+
+def _fingerprint(array: np.ndarray) -> list[float]:
+    """Numbers that move when any entry of ``array`` does: sum, sum of squares, a weighted sum."""
+    flat = np.ascontiguousarray(array, dtype=np.float64).ravel()
+    ramp = np.linspace(1.0, 2.0, flat.size)
+    return [float(flat.sum()), float(flat @ flat), float(ramp @ flat)]
 
 
 def quick_summary(directory: Path) -> dict[str, Any]:
@@ -77,26 +88,46 @@ def quick_summary(directory: Path) -> dict[str, Any]:
         ]
     networks = load_checkpoint(directory / "run" / "checkpoints" / "final").networks
     weights = {
-        f"{role}.{key}": _digest(v) for role, net in networks.items() for key, v in net.items()
+        f"{role}.{key}": _fingerprint(v) for role, net in networks.items() for key, v in net.items()
     }
     environment = EnvironmentSpec.sleigh("high-speed", episode_seconds=5.0)
     noise = ExplorationSettings("gaussian", deviation=0.2)
     episodes = [EpisodeSpec(seed, 0.5 + 0.4 * seed, exploration=noise) for seed in range(4)]
     trajectories = rollout_episodes(networks["actor"], environment, episodes)
     return {
-        "best_reward": repr(result.best_reward),
+        "best_reward": result.best_reward,
         "best_iteration": result.best_iteration,
-        "metrics": rows,
+        "metrics": [{key: float(value) for key, value in row.items() if value} for row in rows],
         "final_weights": weights,
         "rollout": [
             {
-                "total_reward": repr(t.total_reward),
-                "final_observation": [repr(float(v)) for v in t.observations[-1]],
-                "actions": _digest(t.actions),
+                "total_reward": t.total_reward,
+                "final_observation": [float(v) for v in t.observations[-1]],
+                "actions": _fingerprint(t.actions),
             }
             for t in trajectories
         ],
     }
+
+
+def assert_close(actual: Any, expected: Any, where: str = "summary") -> None:
+    """Equal structure, equal whole numbers and keys, floats within the tolerances."""
+    if isinstance(expected, dict):
+        assert isinstance(actual, dict), where
+        assert sorted(actual) == sorted(expected), f"{where}: keys differ"
+        for key in expected:
+            assert_close(actual[key], expected[key], f"{where}.{key}")
+    elif isinstance(expected, list):
+        assert isinstance(actual, list), where
+        assert len(actual) == len(expected), f"{where}: lengths differ"
+        for index, (a, e) in enumerate(zip(actual, expected, strict=True)):
+            assert_close(a, e, f"{where}[{index}]")
+    elif isinstance(expected, float) or isinstance(actual, float):
+        assert abs(actual - expected) <= ABSOLUTE_TOLERANCE + RELATIVE_TOLERANCE * abs(expected), (
+            f"{where}: {actual!r} != {expected!r}"
+        )
+    else:
+        assert actual == expected, f"{where}: {actual!r} != {expected!r}"
 
 
 def summary_text(summary: dict[str, Any]) -> str:
@@ -105,11 +136,16 @@ def summary_text(summary: dict[str, Any]) -> str:
 
 
 def test_tiny_sleigh_run_matches_the_stored_summary(tmp_path: Path) -> None:
-    stored = SUMMARY_FILE.read_text(encoding="utf-8")
-    assert summary_text(quick_summary(tmp_path)) == stored, (
-        "the tiny sleigh run changed; if that is intended, regenerate "
-        f"{SUMMARY_FILE.name} with `python {Path(__file__).name}` (see its docstring)"
-    )
+    stored = json.loads(SUMMARY_FILE.read_text(encoding="utf-8"))
+    # Through JSON, as stored: tuples become lists, floats keep every digit.
+    actual = json.loads(summary_text(quick_summary(tmp_path)))
+    try:
+        assert_close(actual, stored)
+    except AssertionError as error:
+        raise AssertionError(
+            f"the tiny sleigh run changed ({error}); if that is intended, regenerate "
+            f"{SUMMARY_FILE.name} with `python {Path(__file__).name}` (see its docstring)"
+        ) from None
 
 
 def write_stored_summary() -> None:

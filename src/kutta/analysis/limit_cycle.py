@@ -6,6 +6,7 @@ same numbers describe both.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -36,8 +37,11 @@ class LimitCycle:
     window: tuple[float, float]
 
     def as_dict(self) -> dict[str, object]:
-        """A JSON-ready dictionary of the summary."""
-        return asdict(self)
+        """A JSON-ready dictionary of the summary (an unmeasurable period is None)."""
+        summary = asdict(self)
+        if not math.isfinite(self.period):
+            summary["period"] = None
+        return summary
 
 
 def analyse(t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float) -> LimitCycle:

@@ -9,6 +9,8 @@ import numpy as np
 from kutta import checks
 from kutta.envs.backend import Backend
 from kutta.envs.task import (
+    SPEED_BOUND,
+    YAW_RATE_BOUND,
     TaskConfig,
     action_to_torque,
     observe,
@@ -127,7 +129,7 @@ class TaskRunner:
 
     def _per_body(self, name: str, value: object) -> np.ndarray:
         size = self.backend.batch_size
-        array = np.asarray(value, dtype=np.float64)
+        array = checks.numbers(name, value)
         if array.ndim == 0:
             array = np.full(size, float(array))
         if array.shape != (size,):
@@ -138,12 +140,19 @@ class TaskRunner:
         size = self.backend.batch_size
         if value is None:
             return np.zeros((size, STATE_SIZE))
-        array = np.asarray(value, dtype=np.float64)
+        name = "initial_state (u, omega, x, y, theta)"
+        array = checks.numbers(name, value)
         if array.shape == (STATE_SIZE,):
             array = np.tile(array, (size, 1))
-        return checks.finite_array(
-            "initial_state (u, omega, x, y, theta)", array, (size, STATE_SIZE)
-        )
+        states = checks.finite_array(name, array, (size, STATE_SIZE))
+        if np.any(np.abs(states[:, 0]) > SPEED_BOUND) or np.any(
+            np.abs(states[:, 1]) > YAW_RATE_BOUND
+        ):
+            raise ParameterError(
+                f"{name} must start inside the physical envelope (|u| <= {SPEED_BOUND}, "
+                f"|omega| <= {YAW_RATE_BOUND}), got {states.tolist()}"
+            )
+        return states
 
 
 class RunnerAccess:

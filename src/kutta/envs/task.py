@@ -180,7 +180,10 @@ def observe(
 
 
 def action_to_torque(action: object, torque_limit: float, batch: int) -> np.ndarray:
-    """Validate a batch of actions in [-1, 1] and scale them to torques.
+    """Check a batch of actions, clip them to [-1, 1] and scale them to torques.
+
+    Actions outside the box are clipped, as Gymnasium's continuous-control environments
+    do; what is not a finite number (None, strings, booleans, NaN) is refused.
 
     Args:
         action: array-like of B actions (shape (B,), (B, 1) or, for B = 1, (1,) or scalar).
@@ -188,14 +191,12 @@ def action_to_torque(action: object, torque_limit: float, batch: int) -> np.ndar
         batch: expected B.
 
     Returns:
-        (B,) float64 torques ``tau_m * action``.
+        (B,) float64 torques ``tau_m * clip(action, -1, 1)``.
     """
-    values = np.asarray(action, dtype=np.float64).reshape(-1)
+    values = checks.numbers("action", action).reshape(-1)
     if values.size != batch:
         raise ParameterError(f"action must hold {batch} value(s) in [-1, 1], got {values.size}")
     if not np.all(np.isfinite(values)):
         raise ParameterError(f"action must be finite, got {values.tolist()}")
-    # Tolerate float32 round-off at the box edges (|a| <= 1 + 1e-6).
-    if np.any(np.abs(values) > 1.0 + 1e-6):
-        raise ParameterError(f"action must lie in [-1, 1], got {values.tolist()}")
-    return torque_limit * np.clip(values, -1.0, 1.0)
+    torques: np.ndarray = torque_limit * np.clip(values, -1.0, 1.0)
+    return torques

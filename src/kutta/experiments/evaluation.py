@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -72,7 +73,8 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
         "reward_per_step": float(np.mean(trace.rewards)),
         "reward_per_step_after_transient": float(np.mean(trace.rewards[keep[1:]])),
         "total_reward": float(np.sum(trace.rewards)),
-        "period": cycle.period,
+        # None when omega does not cross its mean twice (strict JSON has no NaN)
+        "period": cycle.period if math.isfinite(cycle.period) else None,
         "omega_amplitude": cycle.omega_amplitude,
         "u_amplitude": cycle.u_amplitude,
         "mean_abs_torque": float(np.mean(np.abs(trace.torque))),

@@ -31,6 +31,9 @@ DEFAULT_SPACING = 0.5
 #: Consecutive points closer than this are refused as duplicates [BL].
 MIN_SEGMENT_LENGTH = 1e-9
 
+#: Largest coordinate accepted [BL]: far beyond any swim, far from float64 overflow.
+MAX_COORDINATE = 1e9
+
 #: Most point-segment pairs held in memory at once by the distance queries [-].
 _PAIRS_PER_CHUNK = 1 << 20
 
@@ -84,6 +87,12 @@ class Path:
 
     def __post_init__(self) -> None:
         points = np.array(checks.finite_array("points", self.points, (None, 2)))
+        if points.size and np.max(np.abs(points)) > MAX_COORDINATE:
+            index = int(np.argmax(np.max(np.abs(points), axis=1)))
+            raise ParameterError(
+                f"points[{index}] = {points[index].tolist()} lies too far out; allowed: "
+                f"coordinates within +-{MAX_COORDINATE:g} BL"
+            )
         if points.shape[0] < 2:
             raise ParameterError(
                 f"points must hold at least 2 points, got {points.shape[0]}; allowed: N >= 2"
@@ -197,6 +206,12 @@ class Path:
                 f"{file}: holds {len(rows)} point(s); allowed: at least 2 points (rows x,y)"
             )
         points = np.array(rows, dtype=np.float64)
+        far = np.flatnonzero(np.max(np.abs(points), axis=1) > MAX_COORDINATE)
+        if far.size:
+            raise ParameterError(
+                f"{file}: the point on line {line_numbers[far[0]]} ({rows[far[0]]}) lies too "
+                f"far out; allowed: coordinates within +-{MAX_COORDINATE:g} BL"
+            )
         duplicate = _first_duplicate(points)
         if duplicate is not None:
             raise ParameterError(

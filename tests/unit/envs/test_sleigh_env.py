@@ -90,11 +90,11 @@ def test_truncates_after_episode_seconds_and_never_terminates() -> None:
     assert [t for _, t in flags] == [False] * 19 + [True]
 
 
-def test_bad_actions_are_refused() -> None:
+def test_bad_actions_are_refused_and_out_of_box_actions_clipped() -> None:
     env = SleighEnv()
     env.reset(seed=0)
-    with pytest.raises(ParameterError, match="must lie in"):
-        env.step(np.array([2.0], dtype=np.float32))
+    _, _, _, _, info = env.step(np.array([2.0], dtype=np.float32))
+    assert info["torque"] == pytest.approx(env.config.torque_limit)
     with pytest.raises(ParameterError, match="finite"):
         env.step(np.array([np.nan], dtype=np.float32))
 

@@ -46,8 +46,11 @@ def test_observation_refuses_non_finite_or_runaway_states() -> None:
 def test_action_validation() -> None:
     np.testing.assert_allclose(action_to_torque([0.5], 4.0, 1), [2.0])
     np.testing.assert_allclose(action_to_torque(np.float32(1.0), 4.0, 1), [4.0])
-    with pytest.raises(ParameterError, match=r"must lie in \[-1, 1\]"):
-        action_to_torque([1.5], 4.0, 1)
+    # Outside the box: clipped, as Gymnasium's continuous-control environments do.
+    np.testing.assert_allclose(action_to_torque([1.5, -7.0], 4.0, 2), [4.0, -4.0])
+    for bad in (None, "0.5", True, np.array(["a"]), [object()]):
+        with pytest.raises(ParameterError, match="action must be a number or an array"):
+            action_to_torque(bad, 4.0, 1)
     with pytest.raises(ParameterError, match="must be finite"):
         action_to_torque([np.nan], 4.0, 1)
     with pytest.raises(ParameterError, match="must hold 2 value"):
@@ -74,3 +77,25 @@ def test_config_refuses_bad_values(kwargs: dict[str, object], message: str) -> N
 def test_episode_steps() -> None:
     assert TaskConfig().episode_steps == 1000
     assert TaskConfig(dt=0.05, episode_seconds=10.0).episode_steps == 200
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"u_target": "fast"}, "u_target must be a number or an array of numbers, got 'fast'"),
+        ({"u_target": True}, "u_target must be a number"),
+        ({"theta_target": [None]}, "theta_target must be a number"),
+        ({"initial_state": "rest"}, "initial_state (u, omega, x, y, theta) must be a number"),
+        ({"initial_state": [1e6, 0, 0, 0, 0]}, "must start inside the physical envelope"),
+        ({"initial_state": [0, -300.0, 0, 0, 0]}, "must start inside the physical envelope"),
+    ],
+)
+def test_reset_options_are_refused_by_name(options: dict[str, object], message: str) -> None:
+    import gymnasium as gym
+
+    import kutta  # noqa: F401 - registers the environments
+
+    env = gym.make("kutta/Sleigh-v0")
+    with pytest.raises(ParameterError) as refused:
+        env.reset(seed=0, options=options)
+    assert message in str(refused.value)

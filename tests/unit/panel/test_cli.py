@@ -18,9 +18,9 @@ def test_swim_writes_trajectory_wake_figure_and_json(tmp_path: Path) -> None:
         [
             "swim",
             "--duration",
-            "2",
+            "13",
             "--window",
-            "1",
+            "12.6",
             "--panels",
             "60",
             "--out",
@@ -32,11 +32,11 @@ def test_swim_writes_trajectory_wake_figure_and_json(tmp_path: Path) -> None:
     summary = json.loads(result.output)
     for key in ("mean_u", "u_amplitude", "omega_amplitude", "period", "steps", "wall_seconds"):
         assert key in summary
-    assert summary["steps"] == 20
+    assert summary["steps"] == 130
     trajectory = load_npz(tmp_path / "trajectory.npz")
-    assert trajectory["t"].shape == (21,)
-    assert trajectory["forces"].shape == (20, 2)
-    assert load_npz(tmp_path / "wake.npz")["final_positions"].shape == (20, 2)
+    assert trajectory["t"].shape == (131,)
+    assert trajectory["forces"].shape == (130, 2)
+    assert load_npz(tmp_path / "wake.npz")["final_positions"].shape == (130, 2)
     assert (tmp_path / "swimmer.png").stat().st_size > 0
 
 

@@ -161,6 +161,7 @@ def test_csv_without_header_with_comments_and_blank_lines(tmp_path: pathlib.Path
         ("0,0\n1,1\ninf,1\n", ["line 3", "column 1", "inf"]),
         ("0,0\n1,1\n1,1\n", ["lines 2 and 3 coincide"]),
         ("0,0\nx,y\n", ["line 2", "column 1", "'x'"]),
+        ("0,0\n1e300,1\n", ["line 2", "too far out", "within +-1e+09 BL"]),
     ],
 )
 def test_malformed_csv_is_refused_with_line_and_column(
