@@ -193,30 +193,57 @@ def numpy_forward(state: StateDict | FlatNetwork, inputs: np.ndarray) -> np.ndar
 
 
 @numba.njit(cache=True, fastmath=True)
-def _forward_kernel(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-    """Row-by-row forward pass of the ReLU MLP laid out as in :func:`flatten`.
+def forward_row(
+    params: np.ndarray,
+    sizes: np.ndarray,
+    inputs: np.ndarray,
+    current: np.ndarray,
+    following: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """One row of the forward pass of the ReLU MLP laid out as in :func:`flatten` (compiled).
 
-    Every row runs the same compiled loop, so its rounding does not depend on the others.
+    The one definition of the forward arithmetic: :func:`numpy_forward` and the compiled
+    rollout loop (:mod:`kutta.agents.rollout`) both call it, so their actions agree bit for
+    bit.
+
+    Args:
+        params: (P,) float64 parameters (:attr:`FlatNetwork.parameters`).
+        sizes: (L + 1,) int64 layer widths (:attr:`FlatNetwork.sizes`).
+        inputs: (sizes[0],) float64 input row.
+        current, following: (max(sizes),) float64 scratch, overwritten.
+        out: (sizes[-1],) float64, receives the outputs.
     """
     layers = sizes.size - 1
+    for k in range(sizes[0]):
+        current[k] = inputs[k]
+    offset = 0
+    for layer in range(layers):
+        n_in, n_out = sizes[layer], sizes[layer + 1]
+        bias = offset + n_out * n_in
+        for o in range(n_out):
+            # A slice, so the loads index from 0 (no wraparound checks) and vectorise.
+            weights = params[offset + o * n_in : offset + (o + 1) * n_in]
+            total = params[bias + o]
+            for k in range(n_in):
+                total += weights[k] * current[k]
+            following[o] = total if layer == layers - 1 or total > 0.0 else 0.0
+        offset = bias + n_out
+        current, following = following, current
+    for o in range(sizes[layers]):
+        out[o] = current[o]
+
+
+@numba.njit(cache=True)
+def _forward_kernel(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """Row-by-row forward pass (:func:`forward_row`) of (N, sizes[0]) float64 inputs.
+
+    Every row runs the same compiled function, so its rounding does not depend on the others.
+    """
     width = sizes.max()
-    out = np.empty((inputs.shape[0], sizes[layers]))
+    out = np.empty((inputs.shape[0], sizes[sizes.size - 1]))
     current = np.empty(width)
     following = np.empty(width)
     for row in range(inputs.shape[0]):
-        for k in range(sizes[0]):
-            current[k] = inputs[row, k]
-        offset = 0
-        for layer in range(layers):
-            n_in, n_out = sizes[layer], sizes[layer + 1]
-            bias = offset + n_out * n_in
-            for o in range(n_out):
-                total = params[bias + o]
-                for k in range(n_in):
-                    total += params[offset + o * n_in + k] * current[k]
-                following[o] = total if layer == layers - 1 or total > 0.0 else 0.0
-            offset = bias + n_out
-            current, following = following, current
-        for o in range(sizes[layers]):
-            out[row, o] = current[o]
+        forward_row(params, sizes, inputs[row], current, following, out[row])
     return out
