@@ -41,6 +41,40 @@ def _stage(
     )
 
 
+@numba.njit(cache=True, inline="always")
+def rk4_step(
+    u: float,
+    w: float,
+    x: float,
+    y: float,
+    th: float,
+    t0: float,
+    t1: float,
+    t2: float,
+    h: float,
+    coefficients: Coefficients,
+) -> tuple[float, float, float, float, float]:
+    """One classical RK4 step of ``h`` from ``(u, omega, x, y, theta)``; compiled, scalars.
+
+    ``t0``, ``t1``, ``t2``: the torque at the step's start, middle and end (all equal for a
+    held torque). The one RK4 step of the sleigh: :func:`advance` and the compiled rollout
+    loop (:mod:`kutta.agents.rollout`) both take it.
+    """
+    half = 0.5 * h
+    sixth = h / 6.0
+    a = rates(u, w, th, t0, coefficients)
+    q = _stage(u, w, th, a, half, t1, coefficients)
+    r = _stage(u, w, th, q, half, t1, coefficients)
+    e = _stage(u, w, th, r, h, t2, coefficients)
+    return (
+        u + sixth * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0]),
+        w + sixth * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1]),
+        x + sixth * (a[2] + 2.0 * q[2] + 2.0 * r[2] + e[2]),
+        y + sixth * (a[3] + 2.0 * q[3] + 2.0 * r[3] + e[3]),
+        th + sixth * (a[4] + 2.0 * q[4] + 2.0 * r[4] + e[4]),
+    )
+
+
 @numba.njit(cache=True)
 def _advance_kernel(
     state: np.ndarray, torque_nodes: np.ndarray, h: float, substeps: int, coefficients: Coefficients
@@ -48,8 +82,6 @@ def _advance_kernel(
     """RK4 over ``substeps`` steps of ``h``; torque_nodes is (B, 1) held or (B, 2 n + 1)."""
     out = state.copy()
     held = torque_nodes.shape[1] == 1
-    half = 0.5 * h
-    sixth = h / 6.0
     for i in range(state.shape[0]):
         u, w, x, y, th = out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4]
         for k in range(substeps):
@@ -59,15 +91,7 @@ def _advance_kernel(
                 t0 = torque_nodes[i, 2 * k]
                 t1 = torque_nodes[i, 2 * k + 1]
                 t2 = torque_nodes[i, 2 * k + 2]
-            a = rates(u, w, th, t0, coefficients)
-            q = _stage(u, w, th, a, half, t1, coefficients)
-            r = _stage(u, w, th, q, half, t1, coefficients)
-            e = _stage(u, w, th, r, h, t2, coefficients)
-            u += sixth * (a[0] + 2.0 * q[0] + 2.0 * r[0] + e[0])
-            w += sixth * (a[1] + 2.0 * q[1] + 2.0 * r[1] + e[1])
-            x += sixth * (a[2] + 2.0 * q[2] + 2.0 * r[2] + e[2])
-            y += sixth * (a[3] + 2.0 * q[3] + 2.0 * r[3] + e[3])
-            th += sixth * (a[4] + 2.0 * q[4] + 2.0 * r[4] + e[4])
+            u, w, x, y, th = rk4_step(u, w, x, y, th, t0, t1, t2, h, coefficients)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = u, w, x, y, th
     return out
 
