@@ -30,13 +30,31 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 
+from kutta import checks
 from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
-from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
+from kutta.agents.networks import (
+    StateDict,
+    flatten,
+    forward_row,
+    numpy_forward,
+    raw_to_env_action,
+)
 from kutta.envs.spec import EnvironmentSpec
-from kutta.errors import ParameterError
+from kutta.envs.task import (
+    SPEED_BOUND,
+    YAW_RATE_BOUND,
+    action_to_torque,
+    observe,
+    validate_target_speed,
+)
+from kutta.errors import ParameterError, SimulationError
 from kutta.parallel.executors import Executor, InProcessExecutor
+from kutta.sleigh import SleighParams
+from kutta.sleigh.dynamics import STATE_SIZE, equation_coefficients
+from kutta.sleigh.integrate import rk4_step
 
 #: Per-step info entries a trajectory keeps, each a (T + 1,) float64 array.
 KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error")
@@ -151,7 +169,33 @@ class Trajectory:
 def rollout(
     actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
 ) -> list[Trajectory]:
-    """Run ``episodes`` with the actor in the loop, in lock step; their trajectories in order."""
+    """Run ``episodes`` with the actor in the loop, in lock step; their trajectories in order.
+
+    The sleigh runs through the compiled loop (:func:`sleigh_rollout`), the swimmer through
+    its vector environment (:func:`env_rollout`); both give the same trajectories for the
+    sleigh, bit for bit.
+
+    Args:
+        actor: the actor's weights (state dict of float64 numpy arrays).
+        environment: the environment of every episode.
+        episodes: B episodes, stepped together.
+
+    Returns:
+        B trajectories of ``environment.steps`` steps, in the order of ``episodes``.
+    """
+    if isinstance(environment.params, SleighParams):
+        return sleigh_rollout(actor, environment, episodes)
+    return env_rollout(actor, environment, episodes)
+
+
+def env_rollout(
+    actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
+) -> list[Trajectory]:
+    """:func:`rollout` through the Gymnasium vector environment, one Python step at a time.
+
+    The path of the swimmer, and for the sleigh the reference the compiled loop is tested
+    against (it is the environment users get).
+    """
     if not episodes:
         return []
     batch, steps, limit = len(episodes), environment.steps, environment.torque_limit
@@ -177,6 +221,242 @@ def rollout(
         recorder.record(t + 1, observation, info)
     env.close()
     return recorder.trajectories()
+
+
+#: Status codes of :func:`_sleigh_kernel`.
+_DONE, _LEFT_ENVELOPE, _NON_FINITE_ACTION = 0, 1, 2
+
+
+def sleigh_rollout(
+    actor: StateDict, environment: EnvironmentSpec, episodes: Sequence[EpisodeSpec]
+) -> list[Trajectory]:
+    """:func:`rollout` of sleigh episodes as one compiled loop over all steps and episodes.
+
+    Does what :func:`env_rollout` does through ``SwimmingVectorEnv`` (reset options checked
+    as the environment checks them, eq. (13) rewards, theta_e wrapped to (-pi, pi],
+    float32 observations that the actor reads back as float64, the heading schedule's
+    targets, the time limit), with the same arithmetic: the actor's :func:`forward_row`,
+    ``np.tanh`` for the attenuation, the sleigh's :func:`~kutta.sleigh.integrate.rk4_step`.
+    A state leaving the physical envelope raises the environment's
+    :class:`~kutta.errors.SimulationError`, a non-finite action its ParameterError.
+
+    Args and returns as :func:`rollout`; ``environment`` must be a sleigh's.
+    """
+    if not isinstance(environment.params, SleighParams):
+        raise ParameterError(f"sleigh_rollout needs a sleigh environment, got {environment!r}")
+    if not episodes:
+        return []
+    batch, steps, task = len(episodes), environment.steps, environment.task
+    u_target = checks.finite_array("u_target", [e.u_target for e in episodes], (batch,))
+    u_target = np.array([validate_target_speed(v) for v in u_target])
+    targets = heading_targets(episodes, environment)
+    if targets is None:
+        constant = np.array([[e.theta_target for e in episodes]], dtype=np.float64)
+        targets = np.repeat(constant, steps + 1, axis=0)
+    checks.finite_array("theta_target", targets[0], (batch,))
+    initial = checks.finite_array(
+        "initial_state (u, omega, x, y, theta)",
+        [np.zeros(STATE_SIZE) if e.initial_state is None else e.initial_state for e in episodes],
+        (batch, STATE_SIZE),
+    )
+    noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
+    replace = np.stack([n.replace for n in noises], axis=1)
+    replacement = np.stack([n.replacement for n in noises], axis=1)
+    additive = np.stack([n.additive for n in noises], axis=1)
+    layers = flatten(actor)
+    weights = task.reward
+    observations = np.zeros((batch, steps + 1, 4), dtype=np.float32)
+    actions = np.zeros((batch, steps))
+    rewards = np.zeros((batch, steps))
+    torque = np.zeros((batch, steps))
+    kinematics = np.zeros((STATE_SIZE, batch, steps + 1))
+    theta_error = np.zeros((batch, steps + 1))
+    status, row = _sleigh_kernel(
+        layers.parameters,
+        layers.sizes,
+        equation_coefficients(environment.params),
+        task.dt / environment.substeps,
+        environment.substeps,
+        task.torque_limit,
+        (
+            weights.speed_squared,
+            weights.speed_absolute,
+            weights.heading_squared,
+            weights.heading_absolute,
+        ),
+        initial,
+        u_target,
+        targets,
+        replace,
+        replacement,
+        additive,
+        observations,
+        actions,
+        rewards,
+        torque,
+        kinematics,
+        theta_error,
+    )
+    if status == _NON_FINITE_ACTION:  # the environment's own check and message
+        limit = task.torque_limit
+        action_to_torque(raw_to_env_action(actions[:, row], limit), limit, batch)
+    if status != _DONE:  # the environment's own check and message
+        observe(kinematics[:, :, row].T.copy(), targets[max(row - 1, 0)], u_target)
+        raise SimulationError(f"the sleigh rollout stopped at step {row} (status {status})")
+    time = np.tile(np.arange(steps + 1) * task.dt, (batch, 1))
+    terminated = np.zeros((batch, steps), dtype=bool)
+    truncated = np.zeros((batch, steps), dtype=bool)
+    truncated[:, -1] = True
+    infos = dict(zip(("u", "omega", "x", "y", "theta"), kinematics, strict=True))
+    infos["theta_error"] = theta_error
+    return [
+        Trajectory(
+            observations=observations[b],
+            actions=actions[b, :, None],
+            rewards=rewards[b],
+            terminated=terminated[b],
+            truncated=truncated[b],
+            infos={
+                **{key: infos[key][b] for key in KEPT_INFOS},
+                "time": time[b],
+                "torque": torque[b],
+            },
+        )
+        for b in range(batch)
+    ]
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap(angle: float) -> float:
+    """``angle`` wrapped into (-pi, pi], as :func:`kutta.frames.wrap_angle` computes it."""
+    wrapped: float = np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+    return wrapped
+
+
+@numba.njit(cache=True, inline="always")
+def _in_envelope(u: float, w: float, x: float, y: float, th: float) -> bool:
+    """The state check of :func:`kutta.envs.task.observe`: finite, |u|, |omega| bounded."""
+    finite = (
+        math.isfinite(u)
+        and math.isfinite(w)
+        and math.isfinite(x)
+        and math.isfinite(y)
+        and math.isfinite(th)
+    )
+    return finite and abs(u) <= SPEED_BOUND and abs(w) <= YAW_RATE_BOUND
+
+
+@numba.njit(cache=True)
+def _sleigh_kernel(
+    params: np.ndarray,
+    sizes: np.ndarray,
+    coefficients: tuple[float, float, float, float, float],
+    h: float,
+    substeps: int,
+    torque_limit: float,
+    reward: tuple[float, float, float, float],
+    initial: np.ndarray,
+    u_target: np.ndarray,
+    targets: np.ndarray,
+    replace: np.ndarray,
+    replacement: np.ndarray,
+    additive: np.ndarray,
+    observations: np.ndarray,
+    actions: np.ndarray,
+    rewards: np.ndarray,
+    torque: np.ndarray,
+    kinematics: np.ndarray,
+    theta_error: np.ndarray,
+) -> tuple[int, int]:
+    """B sleigh episodes of T steps with the actor in the loop, filling the output arrays.
+
+    Args:
+        params, sizes: the actor as :func:`~kutta.agents.networks.flatten` lays it out.
+        coefficients: :func:`~kutta.sleigh.dynamics.equation_coefficients` of the sleigh.
+        h, substeps: RK4 step [s] and steps per control interval.
+        torque_limit: ``tau_m``.
+        reward: eq. (13)'s weights (speed squared, speed absolute, heading squared,
+            heading absolute).
+        initial: (B, 5) float64 states at reset.
+        u_target: (B,) float64 target speeds.
+        targets: (T + 1, B) float64 theta_target in force from each step on.
+        replace, replacement, additive: (T, B) bool, float64, float64 pre-drawn noise.
+        observations: (B, T + 1, 4) float32 out.
+        actions, rewards, torque: (B, T) float64 out (raw actions, eq. 13, torques).
+        kinematics: (5, B, T + 1) float64 out, (u, omega, x, y, theta).
+        theta_error: (B, T + 1) float64 out, against the target in force during each step.
+
+    Returns:
+        ``(status, row)``: :data:`_DONE` and T; or :data:`_LEFT_ENVELOPE` with the row of
+        ``kinematics`` (complete for all B) whose state left the envelope; or
+        :data:`_NON_FINITE_ACTION` with the step whose action is not finite.
+    """
+    batch, steps = actions.shape
+    width = sizes.max()
+    inputs = np.empty(sizes[0])
+    current = np.empty(width)
+    following = np.empty(width)
+    output = np.empty(sizes[sizes.size - 1])
+    scaled = np.empty(batch)
+    action = np.empty(batch)
+    state = initial.copy()
+    for b in range(batch):
+        u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
+        kinematics[0, b, 0], kinematics[1, b, 0], kinematics[2, b, 0] = u, w, x
+        kinematics[3, b, 0], kinematics[4, b, 0] = y, th
+    for b in range(batch):
+        u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
+        if not _in_envelope(u, w, x, y, th):
+            return _LEFT_ENVELOPE, 0
+        error = _wrap(targets[0, b] - th)
+        theta_error[b, 0] = error
+        observations[b, 0, 0], observations[b, 0, 1] = np.float32(u), np.float32(w)
+        observations[b, 0, 2], observations[b, 0, 3] = np.float32(error), np.float32(u_target[b])
+    for t in range(steps):
+        for b in range(batch):
+            for k in range(inputs.size):  # the observation as the actor reads it
+                inputs[k] = np.float64(observations[b, t, k])
+            forward_row(params, sizes, inputs, current, following, output)
+            raw = replacement[t, b] if replace[t, b] else output[0] + additive[t, b]
+            actions[b, t] = raw
+            scaled[b] = raw / torque_limit
+        with numba.objmode():  # numpy's own tanh (its SIMD loop rounds unlike libm's)
+            np.tanh(scaled, out=action)
+        for b in range(batch):
+            if not math.isfinite(action[b]):
+                return _NON_FINITE_ACTION, t
+        left = False
+        for b in range(batch):
+            held = torque_limit * action[b]  # |action| <= 1: the clip changes nothing
+            torque[b, t] = held
+            u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
+            for _ in range(substeps):
+                u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, coefficients)
+            state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4] = u, w, x, y, th
+            kinematics[0, b, t + 1], kinematics[1, b, t + 1] = u, w
+            kinematics[2, b, t + 1], kinematics[3, b, t + 1] = x, y
+            kinematics[4, b, t + 1] = th
+            if not _in_envelope(u, w, x, y, th):
+                left = True
+                continue
+            error = _wrap(targets[t, b] - th)
+            theta_error[b, t + 1] = error
+            speed = u - u_target[b]
+            rewards[b, t] = -(
+                reward[0] * (speed * speed)
+                + reward[1] * abs(speed)
+                + reward[2] * (error * error)
+                + reward[3] * abs(error)
+            )
+            if targets[t + 1, b] != targets[t, b]:  # the next step's target (set_targets)
+                error = _wrap(targets[t + 1, b] - th)
+            observations[b, t + 1, 0] = np.float32(u)
+            observations[b, t + 1, 1] = np.float32(w)
+            observations[b, t + 1, 2] = np.float32(error)
+            observations[b, t + 1, 3] = np.float32(u_target[b])
+        if left:
+            return _LEFT_ENVELOPE, t + 1
+    return _DONE, steps
 
 
 def heading_targets(
