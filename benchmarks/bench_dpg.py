@@ -5,7 +5,9 @@ Prints (paper's figures from its Intel Xeon Gold 6148F, TensorFlow/Keras, beside
 * seconds per 1000 DPG updates at the paper's settings (1000 sampled transitions, critic
   and actor fits of 5 epochs in mini-batches of 32; PAPER-NOTES item 7) -- paper: 966 s;
 * the same fit done by torch autograd + torch.optim.Adam, for comparison;
-* seconds for 10 sleigh trajectories of 100 s with the actor in the loop -- paper: 6.1 s;
+* seconds for 10 sleigh trajectories of 100 s with the actor and the exploration in the
+  loop, through the trainer's rollout (the compiled loop), median of the repeats -- paper:
+  6.1 s;
 * the projected time of the surrogate stage (3000 iterations of 10 trajectories and 10
   updates), and with ``--measure-iterations N`` the trainer's own time for N iterations.
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import statistics
 import sys
 import tempfile
 import time
@@ -49,11 +52,14 @@ def _trajectories(actor: Actor, count: int, seed: int) -> list:  # type: ignore[
 
 
 def bench_rollouts(actor: Actor, repeats: int) -> float:
-    _trajectories(actor, 10, 0)  # warm-up (numba, gymnasium)
-    started = time.perf_counter()
-    for r in range(repeats):
+    """Median seconds of ``repeats`` (>= 5) calls of 10 trajectories, after a warm-up."""
+    _trajectories(actor, 10, 0)  # warm-up (numba's cache)
+    times = []
+    for r in range(max(repeats, 5)):
+        started = time.perf_counter()
         _trajectories(actor, 10, 100 * r)
-    return (time.perf_counter() - started) / repeats
+        times.append(time.perf_counter() - started)
+    return statistics.median(times)
 
 
 def bench_updates(actor: Actor, critic: Critic, count: int) -> float:
@@ -118,7 +124,7 @@ def measure_stage(iterations: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=200, help="DPG updates to time")
-    parser.add_argument("--rollouts", type=int, default=10, help="batches of 10 to time")
+    parser.add_argument("--rollouts", type=int, default=10, help="batches of 10 to time (>= 5)")
     parser.add_argument(
         "--measure-iterations",
         type=int,
@@ -147,6 +153,7 @@ def main() -> None:
     )
     print(
         f"10 sleigh trajectories of 100 s:     {rollout_seconds:8.3f} s   "
+        f"(median of {max(args.rollouts, 5)}) "
         f"(paper {PAPER_SECONDS_PER_10_TRAJECTORIES} s; bar 0.3 s)"
     )
     print(

@@ -5,6 +5,10 @@ each) together in one batched vector environment, with an MLP of the paper's siz
 (4 inputs, 5 hidden layers of 40 with ReLU, 1 output) choosing every action. The paper
 reports 6.1 s for a batch of 10 sleigh trajectories; kutta's bar is 0.3 s.
 
+Also times the trainer's rollout of the same 10 trajectories with the paper's actor and
+epsilon-greedy exploration (:func:`kutta.agents.rollout.rollout`, one compiled loop over
+steps and episodes), median of the repeats after a warm-up.
+
 Run: ./dev bench   (or .venv/bin/python benchmarks/bench_sleigh.py)
 """
 
@@ -15,11 +19,17 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
+from kutta.agents.exploration import ExplorationSettings
+from kutta.agents.networks import Actor
+from kutta.agents.rollout import EpisodeSpec
+from kutta.agents.rollout import rollout as trainer_rollout
 from kutta.envs import SleighVectorEnv
+from kutta.envs.spec import EnvironmentSpec
 
 TRAJECTORIES = 10
 REPEATS = 5
@@ -49,6 +59,21 @@ def rollout(env: SleighVectorEnv, policy: torch.nn.Sequential, seed: int) -> flo
     return time.perf_counter() - started
 
 
+def compiled_rollout(seed: int) -> float:
+    """10 trajectories through the trainer's rollout (the compiled loop); wall time [s]."""
+    actor = Actor()
+    actor.initialise(np.random.default_rng(seed))
+    weights = actor.numpy_state()
+    episodes = [
+        EpisodeSpec(seed=seed + i, u_target=1.0, exploration=ExplorationSettings())
+        for i in range(TRAJECTORIES)
+    ]
+    environment = EnvironmentSpec.sleigh("low-speed")
+    started = time.perf_counter()
+    trainer_rollout(weights, environment, episodes)
+    return time.perf_counter() - started
+
+
 def main() -> None:
     torch.set_num_threads(1)
     torch.manual_seed(0)
@@ -65,6 +90,13 @@ def main() -> None:
         f"{'meets' if median <= BAR_SECONDS else 'MISSES'} the bar"
     )
     print(f"  per batched step: {1e6 * median / 1000:.1f} us")
+    compiled_rollout(0)  # warm-up: numba's cache
+    compiled = [compiled_rollout(100 * (k + 1)) for k in range(REPEATS)]
+    print("the trainer's rollout (actor + epsilon-greedy exploration, one compiled loop)")
+    print(
+        f"  median of {REPEATS}: {statistics.median(compiled):.4f} s "
+        f"(min {min(compiled):.4f}, max {max(compiled):.4f})"
+    )
 
 
 if __name__ == "__main__":

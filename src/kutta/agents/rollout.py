@@ -7,13 +7,25 @@ and returns one :class:`Trajectory` per spec, in order. Exploration noise comes 
 generator seeded from each spec (:func:`kutta.agents.exploration.draw_noise`), so a
 trajectory does not depend on which other episodes run beside it.
 
-Every episode runs through the one loop of :func:`rollout`: the episodes of a call step
-together in one vector environment of the spec (for the sleigh, one batched kernel call
-per step; for the swimmer, one body per call).
+The episodes of a call run in lock step, by one of two loops with the same results:
+
+* the sleigh: :func:`sleigh_rollout`, one compiled (numba) loop over all steps and
+  episodes: the actor's forward pass (:func:`~kutta.agents.networks.forward_row`), the
+  pre-drawn exploration, the attenuation, the RK4 substeps
+  (:func:`~kutta.sleigh.integrate.rk4_step`), eq. (13) and the observation, writing
+  straight into the trajectories' arrays. Only ``np.tanh`` of the attenuation is called
+  back once per step (numpy's SIMD tanh rounds unlike libm's, and the trajectories are
+  to be the environment's, bit for bit);
+* the swimmer (and any backend): :func:`env_rollout`, a Python loop stepping the spec's
+  Gymnasium vector environment (one body per call for the swimmer).
+
+For the sleigh both loops give the same trajectories, bit for bit
+(``tests/unit/agents/test_compiled_rollout.py``), so the compiled loop cannot drift from
+the environment users get.
 
 :func:`rollout_episodes` is the rollout layer everything else calls: it cuts the
 episodes into chunks whose size does not depend on the executor or its worker count
-(10 sleigh episodes as one batched vector environment; one swimmer episode per chunk),
+(10 sleigh episodes as one compiled batch; one swimmer episode per chunk),
 so the same episode specifications give the same trajectories, bit for bit, in-process,
 on a process pool of any size, or on Ray (:mod:`kutta.parallel`).
 
@@ -527,7 +539,7 @@ class _Recorder:
         ]
 
 
-#: Sleigh episodes per chunk: one batched vector environment of this many sleighs.
+#: Sleigh episodes per chunk: one compiled batch (:func:`sleigh_rollout`) of this many.
 SLEIGH_CHUNK = 10
 
 
