@@ -6,12 +6,14 @@ An update samples transitions from the buffer, then
    only at a true terminal state. The time limit that ends every kutta episode is a
    truncation, not a terminal state, so the critic bootstraps through it;
 2. actor targets ``mu_target = mu(s) + alpha dQ/da(s, mu(s))`` (eq. 16), with dQ/da by
-   autograd (default) or by eq. (17)'s central difference with step ``da = 1e-5``
-   (PAPER-NOTES item 8);
+   the critic's exact backward pass to its action input (``"autograd"``, the default) or by
+   eq. (17)'s central difference with step ``da = 1e-5`` (PAPER-NOTES item 8);
 3. fits the critic, then the actor, to these targets: ``epochs`` epochs of mini-batch Adam
    each (:mod:`kutta.agents.fitting`; PAPER-NOTES item 7).
 
-Both targets are computed from the networks as they were before the update's fits.
+Both targets are computed from the networks as they were before the update's fits, by the
+compiled forward and backward passes of :mod:`kutta.agents.fitting` (not torch), in the
+update's ``precision`` (float64, or float32 as the paper's Keras).
 With ``alpha = 0`` (the first iterations, while the critic catches up with a pre-trained
 actor) the actor's fit is skipped.
 """
@@ -19,14 +21,23 @@ actor) the actor's fit is skipped.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
-import torch
 
 from kutta import checks
 from kutta.agents.buffer import ReplayBuffer
-from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
-from kutta.agents.networks import Actor, Critic
+from kutta.agents.fitting import (
+    PRECISIONS,
+    AdamSettings,
+    FittedNetwork,
+    batch_forward,
+    dtype_of,
+    epoch_orders,
+    fit,
+    input_gradient,
+)
+from kutta.agents.networks import STATE_SIZE, Actor, Critic, MultiLayerPerceptron
 from kutta.errors import ParameterError
 
 #: Ways of computing dQ/da in eq. (16).
@@ -45,6 +56,8 @@ class DPGSettings:
         batch_size: mini-batch of each Adam step (Keras' default 32, PAPER-NOTES item 7).
         gradient: dQ/da by ``"autograd"`` or ``"finite-difference"`` (eq. 17).
         finite_difference_step: ``da`` of eq. (17).
+        precision: arithmetic of the targets and the fits, ``"float64"`` or ``"float32"``
+            (as the paper's Keras); the networks stay float64 modules holding the values.
         adam: the optimiser's settings, shared by actor and critic.
     """
 
@@ -55,6 +68,7 @@ class DPGSettings:
     batch_size: int = 32
     gradient: str = "autograd"
     finite_difference_step: float = 1e-5
+    precision: str = "float64"
     adam: AdamSettings = field(default_factory=AdamSettings)
 
     def __post_init__(self) -> None:
@@ -71,6 +85,10 @@ class DPGSettings:
             )
         step = checks.positive("dpg.finite_difference_step", self.finite_difference_step)
         object.__setattr__(self, "finite_difference_step", step)
+        if self.precision not in PRECISIONS:
+            raise ParameterError(
+                f"dpg.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
+            )
 
 
 @dataclass
@@ -94,52 +112,87 @@ class UpdateResult:
     actor_loss: float
 
 
-def _tensor(array: np.ndarray) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(array, dtype=np.float64))
+def _flat(network: MultiLayerPerceptron, dtype: type[np.floating[Any]]) -> np.ndarray:
+    return network.flat_parameters().astype(dtype, copy=False)
+
+
+def _sizes(network: MultiLayerPerceptron) -> np.ndarray:
+    return np.asarray(network.sizes, dtype=np.int64)
+
+
+def _rows(array: np.ndarray, dtype: type[np.floating[Any]]) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=dtype)
 
 
 def critic_targets(
-    actor: Actor, critic: Critic, batch: dict[str, np.ndarray], gamma: float
+    actor: Actor,
+    critic: Critic,
+    batch: dict[str, np.ndarray],
+    gamma: float,
+    precision: str = "float64",
 ) -> np.ndarray:
     """Eq. (15): (N, 1) float64 ``r + gamma (1 - terminated) Q(s+1, mu(s+1))``.
 
-    ``batch`` holds (N,) rewards, (N, 4) next_states and (N,) bool terminated.
+    ``batch`` holds (N,) rewards, (N, 4) next_states and (N,) bool terminated. The
+    bootstrap ``Q(s+1, mu(s+1))`` is evaluated in ``precision`` (then widened).
     """
-    with torch.inference_mode():
-        next_states = _tensor(batch["next_states"])
-        bootstrap = critic.value(next_states, actor(next_states)).numpy()[:, 0]
+    dtype = dtype_of(precision)
+    next_states = _rows(batch["next_states"], dtype)
+    next_actions = batch_forward(_flat(actor, dtype), _sizes(actor), next_states)
+    inputs = np.concatenate([next_states, next_actions], axis=1)
+    bootstrap = batch_forward(_flat(critic, dtype), _sizes(critic), inputs)[:, 0]
     alive = ~np.asarray(batch["terminated"], dtype=bool)
-    targets: np.ndarray = (batch["rewards"] + gamma * alive * bootstrap)[:, None]
+    targets: np.ndarray = (batch["rewards"] + gamma * alive * bootstrap.astype(np.float64))[:, None]
     return targets
 
 
 def action_gradient(
-    critic: Critic, states: np.ndarray, actions: np.ndarray, method: str, step: float = 1e-5
+    critic: Critic,
+    states: np.ndarray,
+    actions: np.ndarray,
+    method: str,
+    step: float = 1e-5,
+    precision: str = "float64",
 ) -> np.ndarray:
     """dQ/da at (N, 4) states and (N, 1) raw actions, as (N, 1) float64.
 
-    ``method`` is ``"autograd"`` or ``"finite-difference"`` (eq. 17 with ``da = step``).
+    ``method`` is ``"autograd"`` (the critic's exact backward pass to its action input,
+    :func:`~kutta.agents.fitting.input_gradient`, in ``precision``; the same numbers as
+    torch autograd to round-off) or ``"finite-difference"`` (eq. 17 with ``da = step``;
+    always float64, since float32 round-off of Q over ``2 da`` would swamp the gradient).
     """
-    s = _tensor(states)
     if method == "autograd":
-        a = _tensor(actions).requires_grad_(True)
-        (gradient,) = torch.autograd.grad(critic.value(s, a).sum(), a)
-        return gradient.numpy().copy()
+        dtype = dtype_of(precision)
+        inputs = np.concatenate([_rows(states, dtype), _rows(actions, dtype)], axis=1)
+        gradient = input_gradient(_flat(critic, dtype), _sizes(critic), inputs)
+        return gradient[:, STATE_SIZE:].astype(np.float64)
     if method == "finite-difference":
-        with torch.inference_mode():
-            plus = critic.value(s, _tensor(actions + step))
-            minus = critic.value(s, _tensor(actions - step))
-        return ((plus - minus) / (2.0 * step)).numpy()
+        parameters, sizes = _flat(critic, np.float64), _sizes(critic)
+        s, a = _rows(states, np.float64), _rows(actions, np.float64)
+        plus = batch_forward(parameters, sizes, np.concatenate([s, a + step], axis=1))
+        minus = batch_forward(parameters, sizes, np.concatenate([s, a - step], axis=1))
+        difference: np.ndarray = (plus - minus) / (2.0 * step)
+        return difference
     raise ParameterError(f"method must be one of {', '.join(GRADIENT_METHODS)}, got {method!r}")
 
 
 def actor_targets(
-    actor: Actor, critic: Critic, states: np.ndarray, alpha: float, method: str, step: float
+    actor: Actor,
+    critic: Critic,
+    states: np.ndarray,
+    alpha: float,
+    method: str,
+    step: float,
+    precision: str = "float64",
 ) -> np.ndarray:
-    """Eq. (16): (N, 1) float64 ``mu(s) + alpha dQ/da(s, mu(s))`` at (N, 4) states."""
-    with torch.inference_mode():
-        greedy: np.ndarray = actor(_tensor(states)).numpy().copy()
-    targets: np.ndarray = greedy + alpha * action_gradient(critic, states, greedy, method, step)
+    """Eq. (16): (N, 1) float64 ``mu(s) + alpha dQ/da(s, mu(s))`` at (N, 4) states.
+
+    ``mu(s)`` is evaluated in ``precision``; dQ/da as :func:`action_gradient` says.
+    """
+    dtype = dtype_of(precision)
+    greedy = batch_forward(_flat(actor, dtype), _sizes(actor), _rows(states, dtype))
+    gradient = action_gradient(critic, states, greedy, method, step, precision)
+    targets: np.ndarray = greedy.astype(np.float64) + alpha * gradient
     return targets
 
 
@@ -161,15 +214,24 @@ def update(
     count = len(batch["rewards"])
     critic_order = epoch_orders(rng, count, settings.epochs)
     actor_order = epoch_orders(rng, count, settings.epochs)
-    q_target = critic_targets(actor, critic, batch, settings.gamma)
+    precision = settings.precision
+    q_target = critic_targets(actor, critic, batch, settings.gamma, precision)
     mu_target = actor_targets(
-        actor, critic, batch["states"], alpha, settings.gradient, settings.finite_difference_step
+        actor,
+        critic,
+        batch["states"],
+        alpha,
+        settings.gradient,
+        settings.finite_difference_step,
+        precision,
     )
     critic_inputs = np.concatenate([batch["states"], batch["actions"]], axis=1)
-    critic_loss = fit(learner.critic, critic_inputs, q_target, critic_order, settings.batch_size)
+    critic_loss = fit(
+        learner.critic, critic_inputs, q_target, critic_order, settings.batch_size, precision
+    )
     actor_loss = 0.0
     if alpha > 0.0:
         actor_loss = fit(
-            learner.actor, batch["states"], mu_target, actor_order, settings.batch_size
+            learner.actor, batch["states"], mu_target, actor_order, settings.batch_size, precision
         )
     return UpdateResult(critic_loss=critic_loss, actor_loss=actor_loss)

@@ -4,21 +4,34 @@ The paper fits both networks to their targets "using 5 epochs of the adam algori
 with Keras ``Model.fit()`` (section "Deterministic policy gradient"; PAPER-NOTES item 7:
 mini-batches of 32 unless told otherwise). With torch, each Adam step on these tiny
 (5 x 40) networks costs ~400 us of per-operation dispatch, not arithmetic. Here one call
-of a numba kernel runs every epoch and mini-batch of a fit -- forward, backward (mean
-squared error) and Adam -- on the network's flat parameter vector, and the torch module
-is read once and written once per fit.
+of a numba kernel (:func:`_fit_kernel`) runs every epoch and mini-batch of a fit --
+gather, forward, backward (mean squared error) and Adam -- on the network's flat
+parameter vector, and the torch module is read once and written once per fit. The
+kernel allocates its buffers once per call; the forward pass is feature-major and the
+backward pass batch-major, so that each of a layer's three products runs its inner loop
+over contiguous memory in single-threaded, SIMD-vectorised loops (no BLAS, so no thread
+count can change a bit); ``error_model="numpy"`` lets the Adam loop vectorise (numba's
+default Python error model checks every division for zero, which kept it scalar).
+
+The same compiled passes give the DPG targets: :func:`batch_forward` (eq. 15's bootstrap
+and eq. 16's ``mu(s)``) and :func:`input_gradient` (eq. 16's dQ/da, the critic's backward
+pass to its inputs). All of them run in float64 or, with ``precision="float32"`` (the
+paper's Keras type), in float32: weights, Adam moments, activations and gradients, stored
+back exactly in the float64 torch modules and moments.
 
 Adam follows ``torch.optim.Adam`` exactly (bias-corrected moments,
 ``p -= lr m_hat / (sqrt(v_hat) + eps)``); the paper's settings are Kingma & Ba's
 (lr 1e-3, beta1 0.9, beta2 0.999) with ``eps = 1e-7``. The moments persist between fits,
 as they do across repeated ``Model.fit()`` calls of one compiled Keras model.
-``tests/unit/agents/test_fitting.py`` checks the kernel against torch autograd + Adam.
+``tests/unit/agents/test_fitting.py`` checks the kernel against torch autograd + Adam
+(float64 to 1e-9, float32 to a looser named tolerance).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -26,6 +39,16 @@ import numpy as np
 from kutta import checks
 from kutta.agents.networks import MultiLayerPerceptron
 from kutta.errors import ParameterError, SimulationError
+
+#: The arithmetic of the fits and the targets, by name (``DPGSettings.precision``).
+PRECISIONS: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
+
+
+def dtype_of(precision: str) -> type[np.floating[Any]]:
+    """The numpy type of a precision name, ``"float64"`` or ``"float32"``."""
+    if precision not in PRECISIONS:
+        raise ParameterError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    return PRECISIONS[precision]
 
 
 @dataclass(frozen=True)
@@ -86,6 +109,7 @@ def fit(
     targets: np.ndarray,
     order: np.ndarray,
     batch_size: int,
+    precision: str = "float64",
 ) -> float:
     """Fit ``model`` to ``targets`` by mini-batch Adam on the mean squared error.
 
@@ -96,6 +120,9 @@ def fit(
         order: (epochs, N) int64, the sample order of each epoch (see :func:`epoch_orders`);
             each epoch runs ``ceil(N / batch_size)`` steps, the last on the remainder.
         batch_size: samples per mini-batch, >= 1.
+        precision: the arithmetic, ``"float64"`` or ``"float32"`` (weights, Adam moments,
+            activations and gradients all in that type; float32 values are stored back
+            exactly in the float64 module and moments).
 
     Returns:
         The mean squared error over the last epoch's mini-batches (the loss Keras
@@ -104,9 +131,10 @@ def fit(
     Raises:
         SimulationError: if the parameters or the loss become non-finite.
     """
+    dtype = dtype_of(precision)
     sizes = np.asarray(model.network.sizes, dtype=np.int64)
-    inputs = np.ascontiguousarray(inputs, dtype=np.float64)
-    targets = np.ascontiguousarray(np.reshape(targets, (len(targets), -1)), dtype=np.float64)
+    inputs = np.ascontiguousarray(inputs, dtype=dtype)
+    targets = np.ascontiguousarray(np.reshape(targets, (len(targets), -1)), dtype=dtype)
     if inputs.shape != (len(targets), sizes[0]) or targets.shape[1] != sizes[-1]:
         raise ParameterError(
             f"inputs must be (N, {sizes[0]}) and targets (N, {sizes[-1]}), got "
@@ -116,11 +144,13 @@ def fit(
     if order.ndim != 2 or order.shape[1] != len(inputs):
         raise ParameterError(f"order must be (epochs, {len(inputs)}), got {order.shape}")
     settings, adam = model.settings, model.adam
-    parameters = model.network.flat_parameters()
+    parameters = model.network.flat_parameters().astype(dtype, copy=False)
+    first = adam.first_moment.astype(dtype, copy=False)  # the arrays themselves in float64
+    second = adam.second_moment.astype(dtype, copy=False)
     adam.step, loss = _fit_kernel(
         parameters,
-        adam.first_moment,
-        adam.second_moment,
+        first,
+        second,
         adam.step,
         sizes,
         inputs,
@@ -132,53 +162,164 @@ def fit(
         settings.beta2,
         settings.epsilon,
     )
+    adam.first_moment[:] = first
+    adam.second_moment[:] = second
     if not (math.isfinite(loss) and np.all(np.isfinite(parameters))):
         raise SimulationError(f"the supervised fit diverged (loss {loss!r}, non-finite weights)")
     model.network.set_flat_parameters(parameters)
     return float(loss)
 
 
-@numba.njit(cache=True, fastmath=True)
-def _dense_layer(
-    params: np.ndarray, offset: int, n_in: int, n_out: int, inputs: np.ndarray
-) -> np.ndarray:
-    """``inputs W^T + b``: (rows, n_in) -> (rows, n_out), W and b at ``params[offset:]``."""
-    bias = offset + n_out * n_in
-    z: np.ndarray = np.dot(inputs, params[offset:bias].reshape(n_out, n_in).T)
-    for i in range(z.shape[0]):
-        for o in range(n_out):
-            z[i, o] += params[bias + o]
-    return z
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _accumulate_product(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> None:
+    """``c += a @ b`` for C-contiguous (M, K), (K, N) and (M, N) arrays of one dtype.
 
-
-@numba.njit(cache=True, fastmath=True)
-def _relu(values: np.ndarray) -> None:
-    """ReLU of a (rows, n) array in place."""
-    for i in range(values.shape[0]):
-        for o in range(values.shape[1]):
-            if values[i, o] <= 0.0:
-                values[i, o] = 0.0
-
-
-@numba.njit(cache=True, fastmath=True)
-def batch_forward(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-    """The forward pass of the fits: (N, sizes[0]) -> (N, sizes[-1]), BLAS matrix products.
-
-    The torch module (``MultiLayerPerceptron.forward``), ``networks.numpy_forward`` (row
-    by row, for rollouts) and this (for the fits) are three evaluations of one network,
-    each kept for its speed; ``tests/unit/agents/test_networks.py`` pins them together.
+    Row ``c[m]`` accumulates ``a[m, k] b[k]`` four k at a time: the inner loop runs over
+    contiguous N (SIMD) and loads and stores ``c[m]`` once per four products.
     """
-    offset = 0
-    current = np.ascontiguousarray(inputs)
-    for layer in range(sizes.size - 1):
-        current = _dense_layer(params, offset, sizes[layer], sizes[layer + 1], current)
-        if layer < sizes.size - 2:
-            _relu(current)
-        offset += sizes[layer + 1] * (sizes[layer] + 1)
-    return current
+    m_size, k_size = a.shape
+    n_size = b.shape[1]
+    for m in range(m_size):
+        k = 0
+        while k + 4 <= k_size:
+            a0, a1, a2, a3 = a[m, k], a[m, k + 1], a[m, k + 2], a[m, k + 3]
+            for n in range(n_size):
+                c[m, n] += a0 * b[k, n] + a1 * b[k + 1, n] + a2 * b[k + 2, n] + a3 * b[k + 3, n]
+            k += 4
+        while k < k_size:
+            a0 = a[m, k]
+            for n in range(n_size):
+                c[m, n] += a0 * b[k, n]
+            k += 1
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _layer_offsets(sizes: np.ndarray) -> np.ndarray:
+    """(layers + 1,) int64: where layer l's weight starts in the flat vector (then the end)."""
+    layers = sizes.size - 1
+    offsets = np.zeros(layers + 1, dtype=np.int64)
+    for layer in range(layers):
+        offsets[layer + 1] = offsets[layer] + sizes[layer + 1] * (sizes[layer] + 1)
+    return offsets
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _dense(
+    params: np.ndarray, offset: int, below: np.ndarray, above: np.ndarray, relu: bool
+) -> None:
+    """One layer on feature-major activations: ``above = W below + b``, ReLU'd if ``relu``.
+
+    ``below`` is (n_in, rows), ``above`` (n_out, rows), W (n_out, n_in) and b (n_out,) at
+    ``params[offset:]``.
+    """
+    n_out, n_in = above.shape[0], below.shape[0]
+    rows = below.shape[1]
+    bias = offset + n_out * n_in
+    for o in range(n_out):
+        value = params[bias + o]
+        for i in range(rows):
+            above[o, i] = value
+    _accumulate_product(params[offset:bias].reshape(n_out, n_in), below, above)
+    if relu:
+        for o in range(n_out):
+            for i in range(rows):
+                if above[o, i] <= 0.0:
+                    above[o, i] = 0  # an int constant: no float64 arithmetic in float32
+
+
+#: Rows of one block of :func:`batch_forward` and :func:`input_gradient`.
+_BLOCK_ROWS = 64
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _forward_block(
+    params: np.ndarray, sizes: np.ndarray, offsets: np.ndarray, acts_t: np.ndarray, rows: int
+) -> None:
+    """Forward pass of ``rows`` samples held feature-major in the flat buffer ``acts_t``.
+
+    Layer l's (sizes[l], rows) activations start at ``rows * sum(sizes[:l])``; the caller
+    fills the inputs (layer 0).
+    """
+    layers = sizes.size - 1
+    start = 0
+    for layer in range(layers):
+        n_in, n_out = sizes[layer], sizes[layer + 1]
+        below = acts_t[start : start + n_in * rows].reshape(n_in, rows)
+        start += n_in * rows
+        above = acts_t[start : start + n_out * rows].reshape(n_out, rows)
+        _dense(params, offsets[layer], below, above, layer < layers - 1)
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def batch_forward(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """The forward pass of the fits and the targets: (N, sizes[0]) -> (N, sizes[-1]).
+
+    ``params`` (P,) and ``inputs`` share one float dtype (float64 or float32), which the
+    result has too. Rows go through in blocks of 64, feature-major, single-threaded.
+    The torch module (``MultiLayerPerceptron.forward``), ``networks.numpy_forward`` (row
+    by row, for rollouts) and this are three evaluations of one network, each kept for its
+    speed; ``tests/unit/agents/test_networks.py`` pins them together.
+    """
+    offsets = _layer_offsets(sizes)
+    count, layers = inputs.shape[0], sizes.size - 1
+    out = np.empty((count, sizes[layers]), dtype=params.dtype)
+    acts_t = np.empty(sizes.sum() * _BLOCK_ROWS, dtype=params.dtype)
+    last = sizes.sum() - sizes[layers]
+    for first in range(0, count, _BLOCK_ROWS):
+        rows = min(_BLOCK_ROWS, count - first)
+        for k in range(sizes[0]):
+            for i in range(rows):
+                acts_t[k * rows + i] = inputs[first + i, k]
+        _forward_block(params, sizes, offsets, acts_t, rows)
+        for o in range(sizes[layers]):
+            for i in range(rows):
+                out[first + i, o] = acts_t[(last + o) * rows + i]
+    return out
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """(N, sizes[0]): the gradient of each row's summed outputs with respect to its inputs.
+
+    The backward pass of :func:`batch_forward` (same dtype rules), down to the inputs only:
+    for the critic, column 4 is eq. (16)'s dQ/da. ReLU'(0) is taken as 0, as torch does.
+    """
+    offsets = _layer_offsets(sizes)
+    count, layers = inputs.shape[0], sizes.size - 1
+    width = sizes.max()
+    out = np.empty((count, sizes[0]), dtype=params.dtype)
+    acts_t = np.empty(sizes.sum() * _BLOCK_ROWS, dtype=params.dtype)
+    delta = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
+    back = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
+    zero = out[:0].sum()  # 0 in the arithmetic's dtype
+    for first in range(0, count, _BLOCK_ROWS):
+        rows = min(_BLOCK_ROWS, count - first)
+        for k in range(sizes[0]):
+            for i in range(rows):
+                acts_t[k * rows + i] = inputs[first + i, k]
+        _forward_block(params, sizes, offsets, acts_t, rows)
+        delta[: rows * sizes[layers]] = 1
+        start = (sizes.sum() - sizes[layers]) * rows  # the output layer's activations
+        for layer in range(layers - 1, -1, -1):
+            n_in, n_out = sizes[layer], sizes[layer + 1]
+            start -= n_in * rows  # this layer's inputs, (n_in, rows)
+            weights = params[offsets[layer] : offsets[layer] + n_out * n_in].reshape(n_out, n_in)
+            entering = back[: rows * n_in].reshape(rows, n_in)
+            entering[:] = 0
+            _accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, entering)
+            if layer == 0:
+                out[first : first + rows] = entering
+            else:
+                for i in range(rows):
+                    for k in range(n_in):
+                        value = entering[i, k]
+                        if acts_t[start + k * rows + i] <= 0.0:
+                            value = zero
+                        delta[i * n_in + k] = value
+    return out
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _fit_kernel(
     params: np.ndarray,
     first: np.ndarray,
@@ -196,64 +337,117 @@ def _fit_kernel(
 ) -> tuple[int, float]:
     """All epochs of mini-batch Adam on a ReLU MLP; updates params/first/second in place.
 
-    Layer l has weight W_l (sizes[l+1], sizes[l]) then bias b_l (sizes[l+1],) in
-    ``params``; ``acts[l]`` is the (rows, sizes[l]) post-ReLU input of layer l and
-    ``delta`` the gradient of the batch loss with respect to a layer's pre-activations.
-    The matrix products go to BLAS (numba's ``np.dot``): hand-written loops measured
-    4x slower on these 32 x 40 x 40 products.
+    ``params``, ``first``, ``second`` (P,), ``inputs`` (N, sizes[0]) and ``targets``
+    (N, sizes[-1]) share one float dtype, the arithmetic's (the float64 hyper-parameters
+    are rounded to it once per step). Layer l has weight W_l (sizes[l+1], sizes[l]) then
+    bias b_l (sizes[l+1],) in ``params``. Every buffer is allocated once per call: the
+    mini-batch is gathered straight into the input activations, the forward pass runs
+    feature-major (``acts_t``, layer l as (sizes[l], rows)) and keeps a batch-major copy
+    (``acts``, (rows, sizes[l])) for the backward pass, where ``delta`` (rows, n) and
+    ``delta_t`` (n, rows) hold the gradient of the batch loss with respect to a layer's
+    pre-activations. Each product is laid out so that its inner loop runs over contiguous
+    memory (:func:`_accumulate_product`): W acts_t forward, delta_t acts for the weight
+    gradient, delta W for the deltas below.
     """
+    dtype = params.dtype
     layers = sizes.size - 1
-    offsets = np.zeros(layers + 1, dtype=np.int64)
-    for layer in range(layers):
-        offsets[layer + 1] = offsets[layer] + sizes[layer + 1] * (sizes[layer] + 1)
-    grad = np.zeros(params.size)
+    offsets = _layer_offsets(sizes)
+    width = sizes.max()
+    units = np.zeros(layers + 2, dtype=np.int64)  # units[l]: sum(sizes[:l])
+    for layer in range(layers + 1):
+        units[layer + 1] = units[layer] + sizes[layer]
+    acts_t = np.empty(units[layers + 1] * batch_size, dtype=dtype)
+    acts = np.empty(units[layers + 1] * batch_size, dtype=dtype)
+    delta = np.empty(width * batch_size, dtype=dtype)
+    delta_t = np.empty(width * batch_size, dtype=dtype)
+    back = np.empty(width * batch_size, dtype=dtype)
+    grad = np.empty(params.size, dtype=dtype)
+    typed = np.zeros(8, dtype=dtype)  # the step's Adam scalars in the arithmetic's dtype, 0
+    typed[2] = beta1
+    typed[3] = 1.0 - beta1
+    typed[4] = beta2
+    typed[5] = 1.0 - beta2
+    typed[6] = eps
+    zero = typed[7]
     epochs, count = order.shape
-    acts = [np.zeros((1, 1))] * (layers + 1)
+    n0, n_last = sizes[0], sizes[layers]
     loss = 0.0
     for epoch in range(epochs):
         loss_sum = 0.0
         batches = 0
-        for start in range(0, count, batch_size):
-            rows = min(batch_size, count - start)
-            index = order[epoch, start : start + rows]
-            batch = np.empty((rows, sizes[0]))
-            wanted = np.empty((rows, sizes[layers]))
-            for i in range(rows):
-                batch[i] = inputs[index[i]]
-                wanted[i] = targets[index[i]]
-            acts[0] = batch
+        for begin in range(0, count, batch_size):
+            rows = min(batch_size, count - begin)
+            for i in range(rows):  # gather the mini-batch, in both layouts
+                sample = order[epoch, begin + i]
+                for k in range(n0):
+                    acts[i * n0 + k] = inputs[sample, k]
+                    acts_t[k * rows + i] = inputs[sample, k]
             for layer in range(layers):  # forward
-                acts[layer + 1] = _dense_layer(
-                    params, offsets[layer], sizes[layer], sizes[layer + 1], acts[layer]
+                n_in, n_out = sizes[layer], sizes[layer + 1]
+                below_t = acts_t[units[layer] * rows : units[layer + 1] * rows]
+                above_t = acts_t[units[layer + 1] * rows : units[layer + 2] * rows]
+                _dense(
+                    params,
+                    offsets[layer],
+                    below_t.reshape(n_in, rows),
+                    above_t.reshape(n_out, rows),
+                    layer < layers - 1,
                 )
-                if layer < layers - 1:
-                    _relu(acts[layer + 1])
-            diff = acts[layers] - wanted  # mean squared error and its gradient
-            loss_sum += (diff * diff).sum() / diff.size
+                if layer < layers - 1:  # the batch-major copy for the backward pass
+                    above = acts[units[layer + 1] * rows :]
+                    for o in range(n_out):
+                        for i in range(rows):
+                            above[i * n_out + o] = above_t[o * rows + i]
+            output_t = acts_t[units[layers] * rows :]
+            size = rows * n_last  # mean squared error and its gradient
+            scale = 2.0 / size
+            batch_loss = 0.0
+            for i in range(rows):
+                sample = order[epoch, begin + i]
+                for o in range(n_last):
+                    diff = output_t[o * rows + i] - targets[sample, o]
+                    batch_loss += diff * diff
+                    delta[i * n_last + o] = diff * scale
+                    delta_t[o * rows + i] = delta[i * n_last + o]
+            loss_sum += batch_loss / size
             batches += 1
-            delta = diff * (2.0 / diff.size)
             for layer in range(layers - 1, -1, -1):  # backward
                 n_in, n_out = sizes[layer], sizes[layer + 1]
                 w0 = offsets[layer]
                 b0 = w0 + n_out * n_in
-                grad[w0:b0] = np.dot(delta.T, acts[layer]).ravel()
-                grad[b0 : b0 + n_out] = delta.sum(axis=0)
+                gradient_t = delta_t[: n_out * rows].reshape(n_out, rows)
+                weight_grad = grad[w0:b0].reshape(n_out, n_in)
+                weight_grad[:] = 0
+                entering = acts[units[layer] * rows : units[layer + 1] * rows].reshape(rows, n_in)
+                _accumulate_product(gradient_t, entering, weight_grad)
+                for o in range(n_out):
+                    total = zero
+                    for i in range(rows):
+                        total += gradient_t[o, i]
+                    grad[b0 + o] = total
                 if layer > 0:
-                    below = np.dot(delta, params[w0:b0].reshape(n_out, n_in))
-                    entering = acts[layer]
+                    below = back[: rows * n_in].reshape(rows, n_in)
+                    below[:] = 0
+                    weights = params[w0:b0].reshape(n_out, n_in)
+                    _accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, below)
                     for i in range(rows):
                         for k in range(n_in):
+                            value = below[i, k]
                             if entering[i, k] <= 0.0:
-                                below[i, k] = 0.0
-                    delta = below
+                                value = zero
+                            delta[i * n_in + k] = value
+                            delta_t[k * rows + i] = value
             step += 1  # Adam, as torch.optim.Adam
-            correction1 = 1.0 - beta1**step
-            root_correction2 = math.sqrt(1.0 - beta2**step)
-            step_size = lr / correction1
+            typed[0] = lr / (1.0 - beta1**step)
+            typed[1] = math.sqrt(1.0 - beta2**step)
+            step_size, root_correction2 = typed[0], typed[1]
+            b1, c1, b2, c2, epsilon = typed[2], typed[3], typed[4], typed[5], typed[6]
             for p in range(params.size):
                 g = grad[p]
-                first[p] = beta1 * first[p] + (1.0 - beta1) * g
-                second[p] = beta2 * second[p] + (1.0 - beta2) * g * g
-                params[p] -= step_size * first[p] / (math.sqrt(second[p]) / root_correction2 + eps)
+                m = b1 * first[p] + c1 * g
+                v = b2 * second[p] + c2 * g * g
+                first[p] = m
+                second[p] = v
+                params[p] -= step_size * m / (np.sqrt(v) / root_correction2 + epsilon)
         loss = loss_sum / batches
     return step, loss

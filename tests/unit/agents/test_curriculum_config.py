@@ -24,6 +24,7 @@ def test_paper_schedule() -> None:
     ("overrides", "message"),
     [
         (["dpg.gamma=2"], "dpg.gamma must lie in \\[0, 1\\], got 2.0"),
+        (["dpg.precision=float16"], "dpg.precision must be one of float64, float32"),
         (["dpg.gama=0.9"], "unknown setting\\(s\\) gama in \\[dpg\\]; allowed: .*gamma"),
         (["seed=1.5"], "seed must be a whole number, got 1.5"),
         (["exploration.kind=greedy"], "exploration.kind must be one of epsilon-greedy"),

@@ -19,6 +19,10 @@ from kutta.agents.networks import Actor, Critic
 
 #: Eq. (17)'s central difference of a smooth critic is exact to O(da^2) plus round-off.
 FINITE_DIFFERENCE_TOLERANCE = 1e-6
+#: The compiled backward pass and torch autograd: the same sums in another order (float64).
+BACKWARD_TOLERANCE = 1e-12
+#: The same in float32: the gradients are O(0.1-1), float32 round-off ~1e-7 relative.
+FLOAT32_BACKWARD_TOLERANCE = 1e-5
 
 
 def _constant(network: Actor | Critic, value: float) -> None:
@@ -74,6 +78,50 @@ def test_finite_difference_matches_autograd() -> None:
     np.testing.assert_allclose(central, auto, atol=FINITE_DIFFERENCE_TOLERANCE)
 
 
+def _torch_action_gradient(critic: Critic, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    s = torch.from_numpy(states)
+    a = torch.from_numpy(actions).requires_grad_(True)
+    (gradient,) = torch.autograd.grad(critic.value(s, a).sum(), a)
+    return gradient.numpy()
+
+
+def test_compiled_action_gradient_matches_torch_autograd() -> None:
+    rng = np.random.default_rng(11)
+    critic = Critic()
+    critic.initialise(rng)
+    with torch.no_grad():  # non-zero biases, so that some units are off and some on
+        for parameter in critic.parameters():
+            parameter.add_(torch.from_numpy(rng.normal(scale=0.1, size=parameter.shape)))
+    states, actions = rng.normal(size=(150, 4)), rng.normal(scale=2.0, size=(150, 1))
+    expected = _torch_action_gradient(critic, states, actions)
+    assert np.ptp(expected) > 0.01
+    compiled = action_gradient(critic, states, actions, "autograd")
+    assert compiled.shape == (150, 1)
+    assert compiled.dtype == np.float64
+    np.testing.assert_allclose(compiled, expected, atol=BACKWARD_TOLERANCE)
+    single = action_gradient(critic, states, actions, "autograd", precision="float32")
+    np.testing.assert_allclose(single, expected, atol=FLOAT32_BACKWARD_TOLERANCE)
+
+
+def test_targets_in_float32_follow_float64() -> None:
+    rng = np.random.default_rng(12)
+    actor, critic = Actor(), Critic()
+    actor.initialise(rng)
+    critic.initialise(rng)
+    batch = {
+        "rewards": rng.normal(size=70),
+        "next_states": rng.normal(size=(70, 4)),
+        "terminated": np.zeros(70, dtype=bool),
+    }
+    double = critic_targets(actor, critic, batch, 0.99)
+    single = critic_targets(actor, critic, batch, 0.99, precision="float32")
+    np.testing.assert_allclose(single, double, atol=FLOAT32_BACKWARD_TOLERANCE)
+    states = rng.normal(size=(70, 4))
+    double = actor_targets(actor, critic, states, 0.01, "autograd", 1e-5)
+    single = actor_targets(actor, critic, states, 0.01, "autograd", 1e-5, "float32")
+    np.testing.assert_allclose(single, double, atol=FLOAT32_BACKWARD_TOLERANCE)
+
+
 def test_time_limit_is_bootstrapped_by_an_update() -> None:
     """The last transition of an episode (truncated) keeps gamma Q(s', mu(s'))."""
     actor, critic = Actor(), Critic()
@@ -117,3 +165,32 @@ def test_frozen_actor_is_not_fitted() -> None:
     assert result.critic_loss > 0.0
     update(learner, buffer, rng, DPGSettings(sample_size=40), alpha=0.01)
     assert not np.array_equal(actor.flat_parameters(), before)
+
+
+def test_float32_update_runs_and_is_deterministic() -> None:
+    rng = np.random.default_rng(4)
+    buffer = ReplayBuffer(200)
+    buffer.add(
+        rng.normal(size=(150, 4)).astype(np.float32),
+        rng.normal(size=(150, 1)),
+        rng.normal(size=150),
+        rng.normal(size=(150, 4)).astype(np.float32),
+        np.zeros(150, dtype=bool),
+    )
+    results = []
+    for _ in range(2):
+        init = np.random.default_rng(5)
+        actor, critic = Actor(), Critic()
+        actor.initialise(init)
+        critic.initialise(init)
+        learner = Learner.create(actor, critic, AdamSettings())
+        settings = DPGSettings(sample_size=100, precision="float32")
+        result = update(learner, buffer, np.random.default_rng(6), settings, alpha=0.01)
+        results.append((result, actor.flat_parameters(), critic.flat_parameters()))
+    (first, *first_weights), (second, *second_weights) = results
+    assert first == second
+    assert first.critic_loss > 0.0
+    assert first.actor_loss > 0.0
+    for a, b in zip(first_weights, second_weights, strict=True):
+        np.testing.assert_array_equal(a, b)
+        assert np.array_equal(a.astype(np.float32).astype(np.float64), a)

@@ -59,7 +59,7 @@ def test_numpy_forward_matches_torch() -> None:
 
 @pytest.mark.parametrize("network", [Actor, Critic])
 def test_the_three_forward_passes_agree(network: type[Actor] | type[Critic]) -> None:
-    """torch (training), numpy_forward (rollouts, row by row) and the fits' BLAS forward
+    """torch (training), numpy_forward (rollouts, row by row) and the fits' blocked forward
     pass are three copies of one network kept for speed: pinned together here."""
     rng = np.random.default_rng(7)
     model = network()
