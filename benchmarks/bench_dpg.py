@@ -4,6 +4,7 @@ Prints (paper's figures from its Intel Xeon Gold 6148F, TensorFlow/Keras, beside
 
 * seconds per 1000 DPG updates at the paper's settings (1000 sampled transitions, critic
   and actor fits of 5 epochs in mini-batches of 32; PAPER-NOTES item 7) -- paper: 966 s;
+* the same, and one fit, in float32 (``dpg.precision = "float32"``, the paper's Keras type);
 * the same fit done by torch autograd + torch.optim.Adam, for comparison;
 * seconds for 10 sleigh trajectories of 100 s with the actor in the loop -- paper: 6.1 s;
 * the projected time of the surrogate stage (3000 iterations of 10 trajectories and 10
@@ -56,30 +57,44 @@ def bench_rollouts(actor: Actor, repeats: int) -> float:
     return (time.perf_counter() - started) / repeats
 
 
-def bench_updates(actor: Actor, critic: Critic, count: int) -> float:
+def bench_updates(actor: Actor, critic: Critic, count: int, precision: str) -> float:
+    """Seconds per 1000 updates in ``precision``, from copies of the networks."""
     buffer = ReplayBuffer()
     for seed in range(0, 100, 10):  # 100 trajectories: 1e5 transitions
         add_to_buffer(buffer, _trajectories(actor, 10, seed))
-    learner = Learner.create(actor, critic, AdamSettings())
+    actor_copy, critic_copy = Actor(), Critic()
+    actor_copy.load_numpy_state(actor.numpy_state())
+    critic_copy.load_numpy_state(critic.numpy_state())
+    learner = Learner.create(actor_copy, critic_copy, AdamSettings())
     rng = np.random.default_rng(0)
-    update(learner, buffer, rng, DPGSettings(), alpha=0.01)  # warm-up (numba compile)
+    settings = DPGSettings(precision=precision)
+    update(learner, buffer, rng, settings, alpha=0.01)  # warm-up (numba compile)
     started = time.perf_counter()
     for _ in range(count):
-        update(learner, buffer, rng, DPGSettings(), alpha=0.01)
+        update(learner, buffer, rng, settings, alpha=0.01)
     return (time.perf_counter() - started) / count * 1000.0
 
 
-def bench_torch_fit(critic: Critic, fits: int) -> tuple[float, float]:
-    """Seconds per fit (5 epochs x 32 mini-batches of 1000 samples): kernel, torch."""
+def bench_kernel_fit(critic: Critic, fits: int, precision: str) -> float:
+    """Seconds per fit of the kernel (5 epochs x 32 mini-batches of 1000 samples)."""
     rng = np.random.default_rng(0)
     inputs, targets = rng.normal(size=(1000, 5)), rng.normal(size=(1000, 1))
     order = epoch_orders(rng, 1000, 5)
-    model = FittedNetwork(critic)
-    fit(model, inputs, targets, order, 32)
+    copy = Critic()
+    copy.load_numpy_state(critic.numpy_state())
+    model = FittedNetwork(copy)
+    fit(model, inputs, targets, order, 32, precision)
     started = time.perf_counter()
     for _ in range(fits):
-        fit(model, inputs, targets, order, 32)
-    kernel = (time.perf_counter() - started) / fits
+        fit(model, inputs, targets, order, 32, precision)
+    return (time.perf_counter() - started) / fits
+
+
+def bench_torch_fit(critic: Critic, fits: int) -> float:
+    """Seconds per fit (5 epochs x 32 mini-batches of 1000 samples) of torch autograd + Adam."""
+    rng = np.random.default_rng(0)
+    inputs, targets = rng.normal(size=(1000, 5)), rng.normal(size=(1000, 1))
+    order = epoch_orders(rng, 1000, 5)
     optimiser = torch.optim.Adam(critic.parameters(), lr=1e-3, eps=1e-7, fused=True)
     x, y = torch.from_numpy(inputs), torch.from_numpy(targets)
     started = time.perf_counter()
@@ -90,7 +105,7 @@ def bench_torch_fit(critic: Critic, fits: int) -> tuple[float, float]:
                 optimiser.zero_grad()
                 torch.nn.functional.mse_loss(critic(x[index]), y[index]).backward()
                 optimiser.step()
-    return kernel, (time.perf_counter() - started) / fits
+    return (time.perf_counter() - started) / fits
 
 
 def measure_stage(iterations: int) -> float:
@@ -133,17 +148,25 @@ def main() -> None:
     actor.initialise(rng)
     critic.initialise(rng)
     rollout_seconds = bench_rollouts(actor, args.rollouts)
-    update_seconds = bench_updates(actor, critic, args.updates)
-    kernel_fit, torch_fit = bench_torch_fit(critic, 10)
+    update_seconds = bench_updates(actor, critic, args.updates, "float64")
+    update_seconds_32 = bench_updates(actor, critic, args.updates, "float32")
+    kernel_fit = bench_kernel_fit(critic, 20, "float64")
+    kernel_fit_32 = bench_kernel_fit(critic, 20, "float32")
+    torch_fit = bench_torch_fit(critic, 10)
     per_iteration = rollout_seconds + 10 * update_seconds / 1000.0
     print(
         f"1000 DPG updates (paper settings):   {update_seconds:8.1f} s   "
         f"(paper {PAPER_SECONDS_PER_1000_UPDATES:.0f} s; bar 60 s)"
     )
+    print(f"1000 DPG updates, float32:           {update_seconds_32:8.1f} s")
     print(
         f"one fit, numba kernel / torch Adam:  {kernel_fit * 1e3:8.1f} ms / "
         f"{torch_fit * 1e3:.1f} ms "
         f"({kernel_fit / 160 * 1e6:.0f} / {torch_fit / 160 * 1e6:.0f} us per Adam step)"
+    )
+    print(
+        f"one fit, numba kernel, float32:      {kernel_fit_32 * 1e3:8.1f} ms "
+        f"({kernel_fit_32 / 160 * 1e6:.0f} us per Adam step)"
     )
     print(
         f"10 sleigh trajectories of 100 s:     {rollout_seconds:8.3f} s   "
