@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import abc
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -223,12 +226,16 @@ PARENT_POLL_SECONDS = 0.5
 def _watch_parent(parent: int) -> None:
     """Exit this worker as soon as the process ``parent`` is gone.
 
-    A daemon thread polls the parent pid: once this process has been re-parented (the
-    parent died without shutting the pool down, e.g. by SIGKILL), the worker exits at
-    once, so no 400 MB worker outlives the run that started it. Linux's
-    ``PR_SET_PDEATHSIG`` is not used: it fires when the *thread* that forked the worker
-    exits, which for a pool is not the parent's lifetime.
+    On Linux the kernel does it: ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` kills the worker when
+    the thread that started it ends, which for kutta's pools is the main thread of the
+    parent (pools are created and used from the main thread), i.e. when the parent dies,
+    even by SIGKILL and even while this worker holds the GIL (numba compiling, a long
+    kernel). Everywhere, a daemon thread also polls the parent pid and exits once this
+    process has been re-parented. Either way no 400 MB worker outlives its run.
     """
+    _set_parent_death_signal()
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -236,6 +243,21 @@ def _watch_parent(parent: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="kutta-parent-watch", daemon=True).start()
+
+
+#: ``PR_SET_PDEATHSIG`` of Linux's ``prctl(2)``.
+_PR_SET_PDEATHSIG = 1
+
+
+def _set_parent_death_signal() -> None:
+    """Ask Linux to SIGKILL this process when its parent thread ends (no-op elsewhere)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # no prctl: the polling thread still watches
+        pass
 
 
 def checked_retries(value: Any) -> int:
