@@ -58,6 +58,18 @@ class _Ticker:
         self._thread.join()
         self.tick()
 
+    def end(self) -> None:
+        """What leaving the ``with`` block does (subclasses)."""
+        self.stop()
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        self.end()
+
 
 class TrainingProgress(_Ticker):
     """One bar over the iterations of ``runs``: (run directory, iterations it will reach).
@@ -92,12 +104,7 @@ class TrainingProgress(_Ticker):
             self.start()
         return self
 
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        error: BaseException | None,
-        trace: TracebackType | None,
-    ) -> None:
+    def end(self) -> None:
         if self._bar is not None:
             self.stop()
             self._bar.close()
@@ -130,11 +137,6 @@ class StageClock(_Ticker):
         self.start()
         return self
 
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        error: BaseException | None,
-        trace: TracebackType | None,
-    ) -> None:
+    def end(self) -> None:
         self._stopped = time.perf_counter()
         self.stop()

@@ -90,15 +90,11 @@ class InProcessExecutor(Executor):
         cost: Sequence[float] | None = None,
         on_done: OnDone | None = None,
     ) -> list[R]:
-        schedule = Schedule(len(items), after, cost)
-        results: dict[int, R] = {}
+        schedule = Schedule(len(items), after, cost, on_done)
         while not schedule.finished:
             index = schedule.pop()
-            results[index] = self._attempts(function, items[index], index)
-            schedule.finish(index)
-            if on_done is not None:
-                on_done(index, results[index])
-        return [results[i] for i in range(len(items))]
+            schedule.finish(index, self._attempts(function, items[index], index))
+        return schedule.results()
 
     def _attempts(self, function: Callable[[T], R], item: T, index: int) -> R:
         for attempt in range(self.retries + 1):
@@ -153,8 +149,7 @@ class ProcessPoolExecutor(Executor):
         cost: Sequence[float] | None = None,
         on_done: OnDone | None = None,
     ) -> list[R]:
-        schedule = Schedule(len(items), after, cost)
-        results: dict[int, R] = {}
+        schedule = Schedule(len(items), after, cost, on_done)
         attempts = dict.fromkeys(range(len(items)), 0)
         running: dict[futures.Future[R], int] = {}
         while not schedule.finished:
@@ -167,7 +162,7 @@ class ProcessPoolExecutor(Executor):
             for future in done:
                 index = running.pop(future)
                 try:
-                    results[index] = future.result()
+                    result = future.result()
                 except BrokenProcessPool as error:
                     broken = True
                     self._retry_or_raise(schedule, attempts, index, error, wait=False)
@@ -177,16 +172,14 @@ class ProcessPoolExecutor(Executor):
                 except Exception as error:  # reported with the item
                     self._retry_or_raise(schedule, attempts, index, error, wait=True)
                 else:
-                    schedule.finish(index)
-                    if on_done is not None:
-                        on_done(index, results[index])
+                    schedule.finish(index, result)
             if broken:  # every item still on the broken pool fails too: run them again
                 for future, index in running.items():
                     future.cancel()
                     schedule.requeue(index)
                 running.clear()
                 self._discard_pool(wait=False)
-        return [results[i] for i in range(len(items))]
+        return schedule.results()
 
     def _retry_or_raise(
         self,

@@ -75,8 +75,7 @@ class RayExecutor(Executor):
         cost: Sequence[float] | None = None,
         on_done: OnDone | None = None,
     ) -> list[R]:
-        schedule = Schedule(len(items), after, cost)
-        results: dict[int, R] = {}
+        schedule = Schedule(len(items), after, cost, on_done)
         running: dict[Any, int] = {}
         while not schedule.finished:
             while schedule.has_ready() and len(running) < self.workers:
@@ -85,7 +84,7 @@ class RayExecutor(Executor):
             (reference,), _ = self._ray.wait(list(running), num_returns=1)
             index = running.pop(reference)
             try:
-                results[index] = self._ray.get(reference)
+                result = self._ray.get(reference)
             except Exception as error:  # Ray wraps worker deaths and task errors
                 for pending in running:
                     self._ray.cancel(pending)
@@ -94,10 +93,8 @@ class RayExecutor(Executor):
                 if isinstance(original, ParameterError):
                     raise original from error
                 raise WorkerError(failure_message(index, self.retries + 1, original)) from error
-            schedule.finish(index)
-            if on_done is not None:
-                on_done(index, results[index])
-        return [results[i] for i in range(len(items))]
+            schedule.finish(index, result)
+        return schedule.results()
 
     def close(self) -> None:
         if self._started_here and self._ray.is_initialized():

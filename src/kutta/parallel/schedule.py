@@ -10,7 +10,8 @@ workers busy until the end: the short items fill the gaps the long ones leave.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from kutta.errors import ParameterError
 
@@ -23,6 +24,7 @@ class Schedule:
         after: ``after[i]`` holds the indices that must finish before item i starts
             (none when omitted).
         cost: ``cost[i]`` is item i's estimated cost, any unit (all equal when omitted).
+        on_done: called with an item's index and result as it finishes.
 
     Raises:
         ParameterError: if the lengths differ, an index is out of range or the
@@ -34,6 +36,7 @@ class Schedule:
         count: int,
         after: Sequence[Sequence[int]] | None = None,
         cost: Sequence[float] | None = None,
+        on_done: Callable[[int, Any], None] | None = None,
     ) -> None:
         needs = [set(a) for a in after] if after is not None else [set() for _ in range(count)]
         costs = [float(c) for c in cost] if cost is not None else [0.0] * count
@@ -56,6 +59,8 @@ class Schedule:
             if not need:
                 heapq.heappush(self._ready, (-costs[index], index))
         self._unfinished = count
+        self._results: dict[int, Any] = {}
+        self._on_done = on_done
         _refuse_cycles(needs, self._dependents)
 
     @property
@@ -75,14 +80,21 @@ class Schedule:
         """Put a started item back (its attempt failed and it will run again)."""
         heapq.heappush(self._ready, (-self._cost[index], index))
 
-    def finish(self, index: int) -> None:
-        """Record that item ``index`` finished; its dependents may become ready."""
+    def finish(self, index: int, result: Any = None) -> None:
+        """Record that item ``index`` finished with ``result``; its dependents may start."""
+        self._results[index] = result
+        if self._on_done is not None:
+            self._on_done(index, result)
         self._unfinished -= 1
         for dependent in self._dependents[index]:
             waiting = self._waiting[dependent]
             waiting.discard(index)
             if not waiting:
                 heapq.heappush(self._ready, (-self._cost[dependent], dependent))
+
+    def results(self) -> list[Any]:
+        """Every item's result, in the items' order (once :attr:`finished`)."""
+        return [self._results[i] for i in range(len(self._cost))]
 
 
 def _refuse_cycles(needs: list[set[int]], dependents: list[list[int]]) -> None:
