@@ -10,9 +10,11 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent import futures
 from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import resource_tracker
 from typing import Any, TypeVar
 
 from kutta import checks
@@ -149,6 +151,7 @@ class ProcessPoolExecutor(Executor):
         cost: Sequence[float] | None = None,
         on_done: OnDone | None = None,
     ) -> list[R]:
+        _relaunch_tracker_quietly()
         schedule = Schedule(len(items), after, cost, on_done)
         attempts = dict.fromkeys(range(len(items)), 0)
         running: dict[futures.Future[R], int] = {}
@@ -201,7 +204,38 @@ class ProcessPoolExecutor(Executor):
             self._pool = None
 
     def close(self) -> None:
+        _relaunch_tracker_quietly()
         self._discard_pool(wait=True)
+
+
+def _relaunch_tracker_quietly() -> None:
+    """Restart multiprocessing's resource tracker, if it died, with its output discarded.
+
+    A tracker killed from outside is relaunched by the next semaphore operation; the new one
+    then prints a KeyError traceback for every semaphore of the pool it never saw being
+    registered (harmless: the results are unaffected). Relaunching it here, with stderr
+    pointed at /dev/null while it starts, keeps those tracebacks off the user's terminal;
+    a tracker that is alive is left as it is.
+    """
+    tracker = getattr(resource_tracker, "_resource_tracker", None)
+    pid = getattr(tracker, "_pid", None)
+    if tracker is None or pid is None:
+        return
+    try:
+        ended, _ = os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        ended = pid
+    if not ended:
+        return
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as sink, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "process died unexpectedly, relaunching"
+            os.dup2(sink.fileno(), 2)
+            tracker.ensure_running()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def _start_worker(warm_up: Callable[[], object] | None, parent: int) -> None:

@@ -113,3 +113,28 @@ def _running(pid: int) -> bool:
         return False
     status = Path(f"/proc/{pid}/stat")
     return not (status.exists() and status.read_text().split()[2] == "Z")
+
+
+def test_a_killed_resource_tracker_gives_no_tracebacks() -> None:
+    script = textwrap.dedent(
+        f"""
+        import os, signal, sys, time
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from multiprocessing import resource_tracker
+        from workers import seeded_draws
+        from kutta.parallel import ProcessPoolExecutor
+        pool = ProcessPoolExecutor(workers=2)
+        first = pool.map(seeded_draws, [1, 2, 3])
+        os.kill(resource_tracker._resource_tracker._pid, signal.SIGKILL)
+        time.sleep(0.3)
+        again = pool.map(seeded_draws, [1, 2, 3])
+        pool.close()
+        print(all((a == b).all() for a, b in zip(first, again)))
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert done.stdout.strip() == "True"  # results unaffected
+    assert "Traceback" not in done.stderr, done.stderr
+    assert "KeyError" not in done.stderr, done.stderr
