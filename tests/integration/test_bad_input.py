@@ -134,3 +134,34 @@ def test_resume_of_a_run_killed_before_it_wrote_anything_starts_it(tmp_path: Pat
     assert result.exit_code == 0, result.output
     assert (run / "config.toml").is_file()
     assert (run / "checkpoints" / "final" / "weights.npz").is_file()
+
+
+def _damaged_checkpoint(folder: Path, name: str) -> Path:
+    import numpy as np
+
+    from kutta.agents.checkpoint import Checkpoint, save_checkpoint
+    from kutta.agents.networks import Actor, Critic
+
+    actor, critic = Actor(), Critic()
+    actor.initialise(np.random.default_rng(0))
+    critic.initialise(np.random.default_rng(1))
+    networks = {"actor": actor.numpy_state(), "critic": critic.numpy_state()}
+    checkpoint = save_checkpoint(folder / "best", Checkpoint(networks, {"iteration": 1}))
+    target = checkpoint / name
+    target.write_bytes(target.read_bytes()[: target.stat().st_size // 2])  # truncated
+    return checkpoint
+
+
+@pytest.mark.parametrize("command", ["evaluate", "track"])
+@pytest.mark.parametrize("name", ["weights.npz", "state.json"])
+def test_damaged_checkpoints_are_refused_naming_the_file(
+    command: str, name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    checkpoint = _damaged_checkpoint(tmp_path, name)
+    result = runner.invoke(app, [command, str(checkpoint), "--out", "out"])
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1, result.output
+    assert name in lines[0], result.output
+    assert not (tmp_path / "out").exists()
