@@ -60,6 +60,7 @@ from kutta.envs.task import (
     YAW_RATE_BOUND,
     action_to_torque,
     observe,
+    validate_initial_states,
     validate_target_speed,
 )
 from kutta.errors import ParameterError, SimulationError
@@ -266,10 +267,9 @@ def sleigh_rollout(
         constant = np.array([[e.theta_target for e in episodes]], dtype=np.float64)
         targets = np.repeat(constant, steps + 1, axis=0)
     checks.finite_array("theta_target", targets[0], (batch,))
-    initial = checks.finite_array(
-        "initial_state (u, omega, x, y, theta)",
+    initial = validate_initial_states(
         [np.zeros(STATE_SIZE) if e.initial_state is None else e.initial_state for e in episodes],
-        (batch, STATE_SIZE),
+        batch,
     )
     noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
     replace = np.stack([n.replace for n in noises], axis=1)

@@ -9,12 +9,11 @@ import numpy as np
 from kutta import checks
 from kutta.envs.backend import Backend
 from kutta.envs.task import (
-    SPEED_BOUND,
-    YAW_RATE_BOUND,
     TaskConfig,
     action_to_torque,
     observe,
     tracking_reward,
+    validate_initial_states,
     validate_target_range,
     validate_target_speed,
 )
@@ -140,19 +139,7 @@ class TaskRunner:
         size = self.backend.batch_size
         if value is None:
             return np.zeros((size, STATE_SIZE))
-        name = "initial_state (u, omega, x, y, theta)"
-        array = checks.numbers(name, value)
-        if array.shape == (STATE_SIZE,):
-            array = np.tile(array, (size, 1))
-        states = checks.finite_array(name, array, (size, STATE_SIZE))
-        if np.any(np.abs(states[:, 0]) > SPEED_BOUND) or np.any(
-            np.abs(states[:, 1]) > YAW_RATE_BOUND
-        ):
-            raise ParameterError(
-                f"{name} must start inside the physical envelope (|u| <= {SPEED_BOUND}, "
-                f"|omega| <= {YAW_RATE_BOUND}), got {states.tolist()}"
-            )
-        return states
+        return validate_initial_states(value, size)
 
 
 class RunnerAccess:

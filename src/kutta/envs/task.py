@@ -119,6 +119,25 @@ def validate_target_speed(value: object) -> float:
     return speed
 
 
+def validate_initial_states(value: object, batch: int) -> np.ndarray:
+    """(B, 5) float64 starting states (u, omega, x, y, theta) from one state or B of them.
+
+    Refused (ParameterError naming ``initial_state``): what is not numbers, the wrong shape,
+    non-finite values and a start outside the physical envelope.
+    """
+    name = "initial_state (u, omega, x, y, theta)"
+    array = checks.numbers(name, value)
+    if array.shape == (5,):
+        array = np.tile(array, (batch, 1))
+    states = checks.finite_array(name, array, (batch, 5))
+    if np.any(np.abs(states[:, 0]) > SPEED_BOUND) or np.any(np.abs(states[:, 1]) > YAW_RATE_BOUND):
+        raise ParameterError(
+            f"{name} must start inside the physical envelope (|u| <= {SPEED_BOUND}, "
+            f"|omega| <= {YAW_RATE_BOUND}), got {states.tolist()}"
+        )
+    return states
+
+
 #: The task's defaults: the paper's dt, episode length, tau_m and reward weights.
 DEFAULT_TASK = TaskConfig()
 
