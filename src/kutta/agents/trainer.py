@@ -51,6 +51,7 @@ from kutta.agents.config import (
 )
 from kutta.agents.dpg import Learner, update
 from kutta.agents.networks import Actor, Critic
+from kutta.agents.policy_record import policy_record
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
@@ -193,6 +194,7 @@ class _Run:
             "best_iteration": self.best_iteration,
             "elapsed_seconds": self.elapsed,
             "pretrain": self.pretrain_report,
+            "policy": policy_record(self.environment),
         }
         if not full:
             return Checkpoint(networks, state)
@@ -238,6 +240,7 @@ class _Run:
                     "iteration": self.best_iteration,
                     "best_reward": self.best_reward,
                     "stage": self.config.stage,
+                    "policy": policy_record(self.environment),
                 },
             )
             save_checkpoint(self.checkpoint_dir / "best", best)
@@ -398,7 +401,12 @@ def _train_pretrain(config: TrainConfig, run_dir: Path) -> TrainResult:
     report = result.as_dict()
     write_json(run_dir / "pretrain.json", report)
     networks = {"actor": actor.numpy_state(), "critic": critic.numpy_state()}
-    state = {"stage": config.stage, "iteration": 0, "pretrain": report}
+    state = {
+        "stage": config.stage,
+        "iteration": 0,
+        "pretrain": report,
+        "policy": policy_record(config.environment.spec()),
+    }
     for name in ("final", "best"):
         save_checkpoint(run_dir / "checkpoints" / name, Checkpoint(networks, state))
     return TrainResult(run_dir, 0, float("nan"), 0, report)

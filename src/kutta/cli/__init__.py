@@ -7,6 +7,7 @@ package imports them in the order they appear in ``kutta --help``.
 from __future__ import annotations
 
 from kutta.cli import (
+    export_cmd,  # noqa: F401  (registers `kutta export`)
     identify_cmds,  # noqa: F401  (registers `kutta dataset`, `kutta fit`)
     panel_cmds,  # noqa: F401  (registers `kutta validate`, `kutta swim`)
     reproduce_cmd,  # noqa: F401  (registers `kutta reproduce`)

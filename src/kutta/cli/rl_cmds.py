@@ -87,11 +87,16 @@ def train(
 def evaluate(
     checkpoint: CheckpointArgument,
     out: Annotated[Path, typer.Option(help="Directory for the figures and metrics.")],
-    backend: Annotated[str, typer.Option(help="sleigh or swimmer.")] = "sleigh",
+    backend: Annotated[
+        str | None, typer.Option(help="sleigh or swimmer [default: the policy's training one].")
+    ] = None,
     u_target: Annotated[
         list[float] | None, typer.Option("--u-target", help="Target speed; repeat for several.")
     ] = None,
-    sleigh_params: Annotated[str, typer.Option(help="Sleigh preset or .toml file.")] = "low-speed",
+    sleigh_params: Annotated[
+        str | None,
+        typer.Option(help="Sleigh preset or .toml file [default: the policy's training one]."),
+    ] = None,
     seconds: Annotated[float, typer.Option(help="Episode length [s].")] = 100.0,
     transient: Annotated[
         float, typer.Option(help="Seconds dropped before the limit cycle.")
@@ -121,7 +126,9 @@ def evaluate(
             float(np.radians(theta_target)),
             runner,
         )
-    write_evaluation(report, out, title=f"{checkpoint} on {backend}")
+    environment = report.environment or {}
+    typer.echo(f"kutta: evaluating on {environment.get('backend')}: {environment}", err=True)
+    write_evaluation(report, out, title=f"{checkpoint} on {environment.get('backend')}")
     print_json(report.summary())
 
 

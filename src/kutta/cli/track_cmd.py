@@ -27,7 +27,10 @@ def track(
     out: Annotated[Path, typer.Option(help="Directory for trajectory, figure and metrics.")],
     path: Annotated[str, typer.Option("--path", help=_PATH_HELP)] = "line",
     speeds: Annotated[str | None, typer.Option(help=_SPEEDS_HELP)] = None,
-    backend: Annotated[str, typer.Option(help="swimmer (the paper's) or sleigh.")] = "swimmer",
+    backend: Annotated[
+        str | None,
+        typer.Option(help="swimmer or sleigh [default: the policy's training environment]."),
+    ] = None,
     sight_horizon: Annotated[
         float, typer.Option(help="Pure pursuit's sight horizon d in BL (the paper's 10).")
     ] = 10.0,
@@ -35,8 +38,9 @@ def track(
         float, typer.Option(help="Longest run in seconds; it stops once the path's end is near.")
     ] = 200.0,
     sleigh_params: Annotated[
-        str, typer.Option(help="Sleigh preset or .toml file (--backend sleigh).")
-    ] = "low-speed",
+        str | None,
+        typer.Option(help="Sleigh preset or .toml file [default: the policy's training one]."),
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print metrics.json on stdout.")
@@ -52,6 +56,12 @@ def track(
     checks.output_directory("--out", out)
     settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
     report = track_to_directory(checkpoint, path, out, speeds, settings)
+    environment = report["environment"]
+    typer.echo(
+        f"kutta: tracking on {environment['backend']} {environment['params']} "
+        f"({environment['origin']})",
+        err=True,
+    )
     if json_output:
         print_json(report)
         return

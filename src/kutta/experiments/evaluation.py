@@ -17,16 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from kutta.agents.checkpoint import load_checkpoint
 from kutta.agents.config import EVALUATION_SEED
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
 from kutta.analysis import analyse
-from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
+from kutta.experiments.policy_environment import choose_environment
 from kutta.fileio import save_npz, write_json, write_text
 from kutta.frames import wrap_angle
 from kutta.parallel.executors import Executor
 from kutta.plotting.learning import EvaluationTrace
+from kutta.policy import Policy
 
 
 @dataclass(frozen=True)
@@ -36,10 +36,14 @@ class EvaluationReport:
     traces: list[EvaluationTrace]
     metrics: list[dict[str, float | None]]
     transient: float
+    environment: dict[str, Any] | None = None
 
     def summary(self) -> dict[str, Any]:
-        """A JSON-ready summary."""
-        return {"transient_seconds": self.transient, "targets": self.metrics}
+        """A JSON-ready summary (with the environment, when known)."""
+        summary: dict[str, Any] = {"transient_seconds": self.transient, "targets": self.metrics}
+        if self.environment is not None:
+            summary["environment"] = self.environment
+        return summary
 
 
 def trace_of(trajectory: Trajectory, u_target: float, theta_target: float) -> EvaluationTrace:
@@ -83,9 +87,9 @@ def trace_metrics(trace: EvaluationTrace, transient: float) -> dict[str, float |
 
 def evaluate_policy(
     checkpoint: str | os.PathLike[str],
-    backend: str,
+    backend: str | None,
     targets: list[float],
-    sleigh_params: str = "low-speed",
+    sleigh_params: str | None = None,
     seconds: float = 100.0,
     transient: float = 50.0,
     theta_target: float = 0.0,
@@ -93,21 +97,20 @@ def evaluate_policy(
 ) -> EvaluationReport:
     """Run the checkpoint's actor deterministically from rest at each u_t in ``targets``.
 
-    ``executor`` runs the episodes (in-process when omitted; the results do not depend on it).
+    ``backend`` and ``sleigh_params`` default (None) to the environment the policy was
+    trained on (:func:`~kutta.experiments.policy_environment.choose_environment`); the
+    report's ``environment`` says which one ran. ``executor`` runs the episodes
+    (in-process when omitted; the results do not depend on it).
     """
-    networks = load_checkpoint(checkpoint).networks
-    if "actor" not in networks:
-        raise ParameterError(f"{checkpoint} holds no actor")
-    if backend == "sleigh":
-        environment = EnvironmentSpec.sleigh(sleigh_params, episode_seconds=seconds)
-    elif backend == "swimmer":
-        environment = EnvironmentSpec.swimmer(episode_seconds=seconds)
-    else:
-        raise ParameterError(f"backend must be sleigh or swimmer, got {backend!r}")
+    policy = Policy.load(checkpoint)
+    if policy.actor is None:
+        raise ParameterError(f"{checkpoint} is not a checkpoint directory")
+    chosen = choose_environment(policy, seconds, backend, sleigh_params)
     specs = [EpisodeSpec(EVALUATION_SEED, float(u), theta_target) for u in targets]
-    trajectories = rollout_episodes(networks["actor"], environment, specs, executor)
+    trajectories = rollout_episodes(policy.actor, chosen.spec, specs, executor)
     traces = [trace_of(t, u, theta_target) for t, u in zip(trajectories, targets, strict=True)]
-    return EvaluationReport(traces, [trace_metrics(t, transient) for t in traces], transient)
+    metrics = [trace_metrics(t, transient) for t in traces]
+    return EvaluationReport(traces, metrics, transient, chosen.describe())
 
 
 def write_evaluation(

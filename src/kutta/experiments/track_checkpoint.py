@@ -26,14 +26,16 @@ import numpy as np
 
 from kutta import checks
 from kutta.agents.checkpoint import load_checkpoint
-from kutta.agents.networks import StateDict, flatten, numpy_forward, raw_to_env_action
+from kutta.agents.networks import StateDict, raw_to_env_action
 from kutta.envs import SleighEnv
 from kutta.envs.swimmer_env import SwimmerEnv
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import validate_target_speed
 from kutta.errors import ParameterError
+from kutta.experiments.policy_environment import ChosenEnvironment, choose_environment
 from kutta.experiments.tracking_run import SpeedSchedule, TrackingResult, track
 from kutta.fileio import save_npz, write_json, write_text
+from kutta.policy import Policy
 from kutta.tracking import DEFAULT_SIGHT_HORIZON, Path
 
 #: Backends ``kutta track`` runs on.
@@ -50,18 +52,20 @@ class TrackingSettings:
     these fields.
 
     Attributes:
-        backend: ``"swimmer"`` or ``"sleigh"`` (:data:`TRACKING_BACKENDS`).
+        backend: ``"swimmer"`` or ``"sleigh"`` (:data:`TRACKING_BACKENDS`); None: the one
+            the policy was trained on (the swimmer if its checkpoint does not say).
         sight_horizon: pure pursuit's d [BL] (the paper's 10), > 0.
         max_seconds: longest run [s], > 0; it stops earlier once the path's end is in sight.
-        sleigh_params: sleigh preset or .toml file (sleigh backend).
+        sleigh_params: sleigh preset or .toml file (sleigh backend); None: the policy's
+            training parameters (on the sleigh it was trained on), else the low-speed preset.
         seed: seed of the environment's reset.
         swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
     """
 
-    backend: str = "swimmer"
+    backend: str | None = None
     sight_horizon: float = DEFAULT_SIGHT_HORIZON
     max_seconds: float = DEFAULT_MAX_SECONDS
-    sleigh_params: str = "low-speed"
+    sleigh_params: str | None = None
     seed: int = 0
     swimmer_options: Mapping[str, Any] = field(default_factory=dict)
 
@@ -70,7 +74,7 @@ class TrackingSettings:
             self, "sight_horizon", checks.positive("--sight-horizon", self.sight_horizon)
         )
         object.__setattr__(self, "max_seconds", checks.positive("--max-seconds", self.max_seconds))
-        if self.backend not in TRACKING_BACKENDS:
+        if self.backend is not None and self.backend not in TRACKING_BACKENDS:
             raise ParameterError(
                 f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {self.backend!r}"
             )
@@ -142,22 +146,26 @@ def load_actor(checkpoint: str | os.PathLike[str]) -> StateDict:
 class ActorPolicy:
     """The deterministic actor as a tracking policy; keeps every raw output ``a``.
 
+    A thin recorder around :class:`kutta.Policy` (one forward pass, the rollouts').
+
     Args:
-        actor: the actor's state dict (``load_actor``).
-        torque_limit: ``tau_m``; the env action is ``tanh(a / tau_m)``.
+        actor: the actor's state dict (``load_actor``), or a checkpoint's :class:`Policy`.
+        torque_limit: ``tau_m``; the env action is ``tanh(a / tau_m)`` (ignored for a Policy).
     """
 
-    def __init__(self, actor: StateDict, torque_limit: float) -> None:
-        self._layers = flatten(actor)
-        self._torque_limit = checks.positive("torque_limit", torque_limit)
+    def __init__(self, actor: StateDict | Policy, torque_limit: float | None = None) -> None:
+        if isinstance(actor, Policy):
+            self.policy = actor
+        else:
+            limit = checks.positive("torque_limit", torque_limit)
+            self.policy = Policy.from_actor(actor, torque_limit=limit)
         self.raw_outputs: list[float] = []
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
         """(4,) float32 observation -> (1,) float64 env action in [-1, 1]."""
-        inputs = np.asarray(observation, dtype=np.float64).reshape(1, -1)
-        raw = float(numpy_forward(self._layers, inputs)[0, 0])
+        raw = float(self.policy.raw(observation)[0])
         self.raw_outputs.append(raw)
-        return np.asarray(raw_to_env_action(np.array([raw]), self._torque_limit))
+        return np.asarray(raw_to_env_action(np.array([raw]), self.policy.torque_limit))
 
 
 def make_environment(
@@ -174,6 +182,24 @@ def make_environment(
     if backend == "sleigh":
         return SleighEnv(params=sleigh_params, episode_seconds=max_seconds)
     return SwimmerEnv(episode_seconds=max_seconds, **dict(swimmer_options or {}))
+
+
+def tracking_environment(
+    checkpoint: str | os.PathLike[str], settings: TrackingSettings
+) -> tuple[Policy, ChosenEnvironment]:
+    """The checkpoint's policy and the environment it tracks on: by default the one it was
+    trained on (:func:`~kutta.experiments.policy_environment.choose_environment`)."""
+    load_actor(checkpoint)  # the checkpoint-directory messages of ``kutta track``
+    policy = Policy.load(checkpoint)
+    chosen = choose_environment(
+        policy,
+        settings.max_seconds,
+        settings.backend,
+        settings.sleigh_params,
+        settings.swimmer_options,
+        default_backend="swimmer",
+    )
+    return policy, chosen
 
 
 def track_checkpoint(
@@ -193,14 +219,12 @@ def track_checkpoint(
     Returns:
         The trajectory, with the actor's raw outputs in ``raw_action``.
     """
-    actor = load_actor(checkpoint)
     for speed in schedule.speeds:
         validate_target_speed(speed)
     settings = settings if settings is not None else TrackingSettings()
-    env = make_environment(
-        settings.backend, settings.max_seconds, settings.sleigh_params, settings.swimmer_options
-    )
-    policy = ActorPolicy(actor, env.config.torque_limit)
+    loaded, chosen = tracking_environment(checkpoint, settings)
+    env = SwimmingEnv(chosen.spec.make_backend(1), chosen.spec.task)
+    policy = ActorPolicy(loaded)
     horizon, seconds = settings.sight_horizon, settings.max_seconds
     result = track(env, policy, path, schedule, horizon, seconds, settings.seed)
     env.close()
@@ -291,15 +315,17 @@ def track_to_directory(
     name, path = resolve_path(path_name)
     spec = speeds if speeds is not None else DEFAULT_SPEEDS.get(name, DEFAULT_SPEEDS["line"])
     schedule = parse_speeds(spec)
-    load_actor(checkpoint)  # refuse a bad checkpoint before the (slow) run
+    _, chosen = tracking_environment(checkpoint, settings)  # refuse a bad one before the run
     result = track_checkpoint(checkpoint, path, schedule, settings)
+    backend = chosen.spec.backend
     details = {
         "checkpoint": str(checkpoint),
-        "backend": settings.backend,
+        "backend": backend,
+        "environment": chosen.describe(),
         "speeds": spec,
         "sight_horizon": settings.sight_horizon,
         "max_seconds": settings.max_seconds,
         "seed": settings.seed,
-        **({"sleigh_params": settings.sleigh_params} if settings.backend == "sleigh" else {}),
+        **({"sleigh_params": settings.sleigh_params} if settings.sleigh_params else {}),
     }
     return write_tracking(result, path, out, name, details)
