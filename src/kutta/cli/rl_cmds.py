@@ -109,6 +109,7 @@ def evaluate(
     """Run the deterministic policy from rest; write Fig. 5c/5d, 6, 7 style plots and metrics."""
     from kutta.agents.config import EVALUATION_TARGETS
     from kutta.experiments.evaluation import evaluate_policy, write_evaluation
+    from kutta.experiments.policy_environment import describe_line
 
     checks.output_directory("--out", out)
     targets = u_target if u_target else list(EVALUATION_TARGETS)
@@ -127,8 +128,8 @@ def evaluate(
             runner,
         )
     environment = report.environment or {}
-    typer.echo(f"kutta: evaluating on {environment.get('backend')}: {environment}", err=True)
-    write_evaluation(report, out, title=f"{checkpoint} on {environment.get('backend')}")
+    typer.echo(f"kutta: evaluating on {describe_line(environment)}", err=True)
+    write_evaluation(report, out, title=f"{checkpoint} on {environment['backend']}")
     print_json(report.summary())
 
 

@@ -51,17 +51,13 @@ def track(
     Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
     panels) and metrics.json (cross-track distance [BL], speed error, path completed).
     """
+    from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
     checks.output_directory("--out", out)
     settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
     report = track_to_directory(checkpoint, path, out, speeds, settings)
-    environment = report["environment"]
-    typer.echo(
-        f"kutta: tracking on {environment['backend']} {environment['params']} "
-        f"({environment['origin']})",
-        err=True,
-    )
+    typer.echo(f"kutta: tracking on {describe_line(report['environment'])}", err=True)
     if json_output:
         print_json(report)
         return

@@ -32,10 +32,11 @@ class ChosenEnvironment:
         entry = environment_to_dict(self.spec)
         return {"backend": entry["backend"], "params": entry["params"], "origin": self.origin}
 
-    def line(self) -> str:
-        """One line for the terminal: which body, with which parameters, and why."""
-        params = ", ".join(f"{k}={v!r}" for k, v in self.describe()["params"].items())
-        return f"environment: {self.spec.backend} ({params}); {self.origin}"
+
+def describe_line(entry: Mapping[str, Any]) -> str:
+    """One terminal line of :meth:`ChosenEnvironment.describe`: body, parameters, origin."""
+    params = ", ".join(f"{k}={v!r}" for k, v in entry["params"].items() if v is not None)
+    return f"the {entry['backend']} ({params}): {entry['origin']}"
 
 
 def choose_environment(
