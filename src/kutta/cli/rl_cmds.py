@@ -87,11 +87,16 @@ def train(
 def evaluate(
     checkpoint: CheckpointArgument,
     out: Annotated[Path, typer.Option(help="Directory for the figures and metrics.")],
-    backend: Annotated[str, typer.Option(help="sleigh or swimmer.")] = "sleigh",
+    backend: Annotated[
+        str | None, typer.Option(help="sleigh or swimmer [default: the policy's training one].")
+    ] = None,
     u_target: Annotated[
         list[float] | None, typer.Option("--u-target", help="Target speed; repeat for several.")
     ] = None,
-    sleigh_params: Annotated[str, typer.Option(help="Sleigh preset or .toml file.")] = "low-speed",
+    sleigh_params: Annotated[
+        str | None,
+        typer.Option(help="Sleigh preset or .toml file [default: the policy's training one]."),
+    ] = None,
     seconds: Annotated[float, typer.Option(help="Episode length [s].")] = 100.0,
     transient: Annotated[
         float, typer.Option(help="Seconds dropped before the limit cycle.")
@@ -104,6 +109,7 @@ def evaluate(
     """Run the deterministic policy from rest; write Fig. 5c/5d, 6, 7 style plots and metrics."""
     from kutta.agents.config import EVALUATION_TARGETS
     from kutta.experiments.evaluation import evaluate_policy, write_evaluation
+    from kutta.experiments.policy_environment import describe_line
 
     checks.output_directory("--out", out)
     targets = u_target if u_target else list(EVALUATION_TARGETS)
@@ -121,7 +127,9 @@ def evaluate(
             float(np.radians(theta_target)),
             runner,
         )
-    write_evaluation(report, out, title=f"{checkpoint} on {backend}")
+    environment = report.environment or {}
+    typer.echo(f"kutta: evaluating on {describe_line(environment)}", err=True)
+    write_evaluation(report, out, title=f"{checkpoint} on {environment['backend']}")
     print_json(report.summary())
 
 

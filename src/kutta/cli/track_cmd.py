@@ -27,7 +27,10 @@ def track(
     out: Annotated[Path, typer.Option(help="Directory for trajectory, figure and metrics.")],
     path: Annotated[str, typer.Option("--path", help=_PATH_HELP)] = "line",
     speeds: Annotated[str | None, typer.Option(help=_SPEEDS_HELP)] = None,
-    backend: Annotated[str, typer.Option(help="swimmer (the paper's) or sleigh.")] = "swimmer",
+    backend: Annotated[
+        str | None,
+        typer.Option(help="swimmer or sleigh [default: the policy's training environment]."),
+    ] = None,
     sight_horizon: Annotated[
         float, typer.Option(help="Pure pursuit's sight horizon d in BL (the paper's 10).")
     ] = 10.0,
@@ -35,8 +38,9 @@ def track(
         float, typer.Option(help="Longest run in seconds; it stops once the path's end is near.")
     ] = 200.0,
     sleigh_params: Annotated[
-        str, typer.Option(help="Sleigh preset or .toml file (--backend sleigh).")
-    ] = "low-speed",
+        str | None,
+        typer.Option(help="Sleigh preset or .toml file [default: the policy's training one]."),
+    ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print metrics.json on stdout.")
@@ -47,11 +51,13 @@ def track(
     Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
     panels) and metrics.json (cross-track distance [BL], speed error, path completed).
     """
+    from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
     checks.output_directory("--out", out)
     settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
     report = track_to_directory(checkpoint, path, out, speeds, settings)
+    typer.echo(f"kutta: tracking on {describe_line(report['environment'])}", err=True)
     if json_output:
         print_json(report)
         return
