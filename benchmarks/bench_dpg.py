@@ -3,7 +3,7 @@
 Prints (paper's figures from its Intel Xeon Gold 6148F, TensorFlow/Keras, beside):
 
 * seconds per 1000 DPG updates at the paper's settings (1000 sampled transitions, critic
-  and actor fits of 5 epochs in mini-batches of 32; PAPER-NOTES item 7) -- paper: 966 s;
+  and actor fits of 5 epochs in mini-batches of 32; deviations 25) -- paper: 966 s;
 * the same, and one fit, in float32 (``dpg.precision = "float32"``, the paper's Keras type);
 * the same fit done by torch autograd + torch.optim.Adam, for comparison;
 * seconds for 10 sleigh trajectories of 100 s with the actor and the exploration in the

@@ -7,9 +7,9 @@ An update samples transitions from the buffer, then
    truncation, not a terminal state, so the critic bootstraps through it;
 2. actor targets ``mu_target = mu(s) + alpha dQ/da(s, mu(s))`` (eq. 16), with dQ/da by
    the critic's exact backward pass to its action input (``"autograd"``, the default) or by
-   eq. (17)'s central difference with step ``da = 1e-5`` (PAPER-NOTES item 8);
+   eq. (17)'s central difference with step ``da = 1e-5`` (deviations 36);
 3. fits the critic, then the actor, to these targets: ``epochs`` epochs of mini-batch Adam
-   each (:mod:`kutta.agents.fitting`; PAPER-NOTES item 7).
+   each (:mod:`kutta.agents.fitting`; deviations 25).
 
 Both targets are computed from the networks as they were before the update's fits, by the
 compiled forward and backward passes of :mod:`kutta.agents.fitting` (not torch), in the
@@ -53,7 +53,7 @@ class DPGSettings:
         alpha: actor step of eq. (16) once the actor is unfrozen.
         sample_size: transitions sampled from the buffer per update ("batches of 1000").
         epochs: Adam epochs of each fit.
-        batch_size: mini-batch of each Adam step (Keras' default 32, PAPER-NOTES item 7).
+        batch_size: mini-batch of each Adam step (Keras' default 32, deviations 25).
         gradient: dQ/da by ``"autograd"`` or ``"finite-difference"`` (eq. 17).
         finite_difference_step: ``da`` of eq. (17).
         precision: arithmetic of the targets and the fits, ``"float64"`` or ``"float32"``

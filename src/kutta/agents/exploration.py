@@ -2,7 +2,7 @@
 
 Both act on the actor's raw output ``a`` (before the attenuation
 ``tau = tau_m tanh(a / tau_m)``), so the attenuation also bounds the explored torques
-(PAPER-NOTES item 9):
+(deviations 24):
 
 * ``"epsilon-greedy"`` (the sleigh): with probability epsilon the action is replaced by a
   draw from N(0, deviation^2), deviation sigma = 3; otherwise ``mu(s)``.

@@ -1,7 +1,7 @@
 """The supervised Adam fits of the paper's DPG, in one compiled kernel per fit.
 
 The paper fits both networks to their targets "using 5 epochs of the adam algorithm"
-with Keras ``Model.fit()`` (section "Deterministic policy gradient"; PAPER-NOTES item 7:
+with Keras ``Model.fit()`` (section "Deterministic policy gradient"; deviations 25:
 mini-batches of 32 unless told otherwise). With torch, each Adam step on these tiny
 (5 x 40) networks costs ~400 us of per-operation dispatch, not arithmetic. Here one call
 of a numba kernel (:func:`_fit_kernel`) runs every epoch and mini-batch of a fit --

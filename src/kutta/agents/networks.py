@@ -2,10 +2,10 @@
 
 Both are dense networks of 5 hidden layers of 40 ReLU units and one linear output:
 
-* the actor maps the state ``s = (u, omega, theta_e, u_t)`` (PAPER-NOTES item 6: four
+* the actor maps the state ``s = (u, omega, theta_e, u_t)`` (deviations 5: four
   inputs, not the three of the text) to its raw output ``a``, attenuated to the torque
   ``tau = tau_m tanh(a / tau_m)`` with ``tau_m = 4``; the environment's action in [-1, 1]
-  is ``tau / tau_m = tanh(a / tau_m)`` (PAPER-NOTES item 10);
+  is ``tau / tau_m = tanh(a / tau_m)`` (deviations 6);
 * the critic maps ``(s, a)``, five inputs, to ``Q(s, a)``. Its action input is the actor's
   raw output ``a`` (the units of eq. 16's ``mu + alpha dQ/da``), not the env action.
 
@@ -134,7 +134,7 @@ def attenuate(raw: np.ndarray, torque_limit: float = TORQUE_LIMIT) -> np.ndarray
 
 
 def raw_to_env_action(raw: np.ndarray, torque_limit: float = TORQUE_LIMIT) -> np.ndarray:
-    """The environment's action ``tanh(a / tau_m)`` in [-1, 1] (PAPER-NOTES item 10)."""
+    """The environment's action ``tanh(a / tau_m)`` in [-1, 1] (deviations 6)."""
     return np.tanh(np.asarray(raw, dtype=np.float64) / torque_limit)
 
 

@@ -1,7 +1,7 @@
 """Stage 1 of the curriculum: imprint the periodic law of eq. (12) into the actor.
 
 The law ``tau = 0.3 sin t + 0.05 theta_e`` -- eq. (12) with the stabilising sign of the
-heading term (PAPER-NOTES item 1: the printed ``- 0.05 theta_e`` spins the sleigh up
+heading term (deviations 1: the printed ``- 0.05 theta_e`` spins the sleigh up
 without bound) -- is run on the surrogate for 100 s at dt = 0.1, and the actor is fitted
 to its (state, raw action) pairs by 5 epochs of mini-batch Adam (section "Curriculum
 learning"). The raw target is ``a = tau_m artanh(tau / tau_m)``, so that the attenuated

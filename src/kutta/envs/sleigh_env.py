@@ -21,7 +21,7 @@ class SleighEnv(SwimmingEnv):
 
     ## Action Space
     ``Box(-1, 1, (1,), float32)``: the torque on the body is ``torque_limit * action``
-    (``tau_m = 4`` by default; PAPER-NOTES item 10), held over the control step.
+    (``tau_m = 4`` by default; deviations 6), held over the control step.
 
     ## Observation Space
     ``Box((4,), float32)``: ``(u, omega, theta_e, u_t)`` with

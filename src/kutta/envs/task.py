@@ -72,7 +72,7 @@ class TaskConfig:
         dt: control interval [s]; the paper's 0.1.
         episode_seconds: episode length [s]; the episode is truncated after
             ``round(episode_seconds / dt)`` steps (the paper's 100 s, 1000 steps).
-        torque_limit: ``tau_m`` [-]; torque = ``torque_limit * action`` (PAPER-NOTES 10).
+        torque_limit: ``tau_m`` [-]; torque = ``torque_limit * action`` (deviations 6).
         u_target_range: (low, high) target speeds drawn uniformly at reset when the reset
             options give none; the curriculum widens it (a point (1, 1) at first).
         reward: weights of eq. (13).

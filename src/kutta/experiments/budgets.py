@@ -63,7 +63,7 @@ class Budget:
         return asdict(self)
 
 
-#: The paper's budgets (``full``; PAPER-NOTES 13 for the swimmer stages) and a reduced one
+#: The paper's budgets (``full``; deviations 29 for the swimmer stages) and a reduced one
 #: that runs the whole pipeline in minutes (``quick``, the README's main job), one a row with
 #: the fields in order: name, seeds, surrogate_iterations, curriculum_starts, evaluate_every,
 #: swimmer_trajectories, swimmer_updates, tracking_seconds.

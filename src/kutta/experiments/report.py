@@ -220,7 +220,7 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
         expected = {"low-speed, A = 1.0": "0.794", "high-speed, A = 1.2": "1.862"}
         for case, u0 in found["fig2"]["summary"]["sleigh_u0"].items():
             note = expected.get(case, "-")
-            lines.append(f"| sleigh {case} (PAPER-NOTES 4: {note}) | {u0:.4f} |")
+            lines.append(f"| sleigh {case} (deviations 4: {note}) | {u0:.4f} |")
         for case, cycle in found["fig2"]["summary"]["swimmer"].items():
             lines.append(
                 f"| swimmer {case} | {cycle['mean_u']:.4f} (omega amplitude "

@@ -24,7 +24,7 @@ from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
 
 
 def fig2(context: Context) -> dict[str, Any]:
-    """Limit cycles: the sleigh (Fig. 2a, PAPER-NOTES 4) and the swimmer (Fig. 2b)."""
+    """Limit cycles: the sleigh (Fig. 2a, deviations 4) and the swimmer (Fig. 2b)."""
     from kutta.analysis import analyse
     from kutta.experiments.forced import Forcing, forced_sleigh, sleigh_figure, swimmer_figure
     from kutta.panel.forcing import simulate_forced

@@ -16,7 +16,7 @@ the five parameters ``p = (m, I, b, c_u, c_w)``. Two one-step maps ``F_p`` are o
 The parameters are optimised as logarithms, so all of them stay positive. The start is the
 linear least-squares estimate of the model's identifiable combinations ``b``, ``c_u/m``,
 ``1/(I + m b^2)``, ``m b/(I + m b^2)`` and ``c_w/(I + m b^2)`` from finite differences,
-mapped back to ``(m, I, b, c_u, c_w)`` (PAPER-NOTES item 5 in ``docs/deviations.md``).
+mapped back to ``(m, I, b, c_u, c_w)`` (deviations 12).
 """
 
 from __future__ import annotations
@@ -194,7 +194,7 @@ def _linear_fit(design: np.ndarray, target: np.ndarray, names: tuple[str, ...]) 
 def _initial_guess(
     state: np.ndarray, torque: np.ndarray, next_state: np.ndarray, dt: float, method: str
 ) -> tuple[np.ndarray, list[str]]:
-    """Log-parameter start from a linear fit of the identifiable combinations (item 5)."""
+    """Log-parameter start: a linear fit of the identifiable combinations (deviations 12)."""
     rate = (next_state - state) / dt
     # Euler's residual is linear in the combinations at the start of the step: the linear
     # fit solves it exactly. For the RK4 step, the midpoint makes the difference 2nd order.

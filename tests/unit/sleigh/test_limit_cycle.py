@@ -1,4 +1,4 @@
-"""Limit-cycle analysis, and the steady mean speeds of PAPER-NOTES item 4."""
+"""Limit-cycle analysis, and the steady mean speeds of deviations 4."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from kutta.analysis import analyse
 from kutta.errors import ParameterError
 from kutta.sleigh import SleighParams, simulate
 
-#: The issue's bar for reproducing PAPER-NOTES item 4 (tau = A sin t, last 100 s of 400 s).
+#: The issue's bar for reproducing deviations 4 (tau = A sin t, last 100 s of 400 s).
 MEAN_SPEED_TOLERANCE = 2e-3
 
 
