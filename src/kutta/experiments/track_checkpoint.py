@@ -205,7 +205,7 @@ def track_checkpoint(
     result = track(env, policy, path, schedule, horizon, seconds, settings.seed)
     env.close()
     raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
-    return dataclasses.replace(result, raw_action=raw)
+    return dataclasses.replace(result, raw_action=raw, torque_limit=env.config.torque_limit)
 
 
 def write_tracking(
@@ -260,6 +260,7 @@ def write_tracking(
         result.u_reference,
         result.torque,
         result.raw_action,
+        result.torque_limit,
     )
     figure = tracking_figure([TrackingCase(name, path.points, [trace])])
     save_png(figure, directory / "tracking.png")

@@ -76,7 +76,8 @@ class TrackingResult:
         [rad]; cross_track: distance to the path [BL]; completed: fraction of the path's
         length reached; raw_action: (T,) the actor's raw output ``a`` of step k before the
         attenuation ``tau_m tanh(a / tau_m)`` (what the paper's Fig. 9 plots), or None
-        when the policy is not an actor.
+        when the policy is not an actor; torque_limit: ``tau_m`` of the environment, or
+        None when not recorded.
     """
 
     t: np.ndarray
@@ -90,6 +91,7 @@ class TrackingResult:
     cross_track: np.ndarray
     completed: float
     raw_action: np.ndarray | None = None
+    torque_limit: float | None = None
 
     def metrics(self) -> dict[str, float]:
         """Mean and maximum cross-track distance [BL], mean |u - u_ref| and mean u - u_ref

@@ -94,12 +94,16 @@ def write_fit_report(report: FitReport, out: str | os.PathLike[str]) -> None:
 
 
 def _title(data: TransitionDataset) -> str:
+    if data.metadata.amplitude is None:
+        return f"{data.metadata.backend}: {Path(data.metadata.preprocessing.get('log', '')).name}"
     return f"{data.metadata.backend}, tau = {data.metadata.amplitude:g} sin t"
 
 
 def _figure_panels(data: TransitionDataset, result: FitResult) -> tuple[Any, Any]:
     """The Fig. 3a and Fig. 3b panels of one data set and its fit."""
-    from kutta.plotting.identify import CyclePanel, VectorFieldPanel
+    from kutta.plotting.identify import SLEIGH_UNITS, SWIMMER_UNITS, CyclePanel, VectorFieldPanel
+
+    units = SLEIGH_UNITS if data.metadata.backend == "sleigh" else SWIMMER_UNITS
 
     t, u, omega = data.trajectory()
     model_t, model_u, model_omega = predict_trajectory(result.params, data)
@@ -109,7 +113,7 @@ def _figure_panels(data: TransitionDataset, result: FitResult) -> tuple[Any, Any
         result.params, model_u, model_omega, torque
     )
     cycle_panel = CyclePanel(
-        _title(data), u[shown], omega[shown], model_u[shown], model_omega[shown]
+        _title(data), u[shown], omega[shown], model_u[shown], model_omega[shown], units
     )
     field_panel = VectorFieldPanel(
         _title(data),
@@ -119,6 +123,7 @@ def _figure_panels(data: TransitionDataset, result: FitResult) -> tuple[Any, Any
         model_t[shown],
         model_du[shown],
         model_domega[shown],
+        units,
     )
     return cycle_panel, field_panel
 

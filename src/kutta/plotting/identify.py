@@ -4,6 +4,10 @@ Fig. 3a: limit cycles in the reduced velocity space ``(u, omega)`` of the data (
 swimmer, blue) and of the fitted sleigh (red), one panel per forcing amplitude. Fig. 3b:
 the vector field ``(du/dt, domega/dt)`` of both along the cycle, against time.
 
+Axes carry units: u [BL/s], omega [rad/s], t [s] for the swimmer's and measured robots'
+data (and the sleigh fitted to them, which inherits their units), ``[-]`` for data recorded
+from the dimensionless sleigh (:data:`SLEIGH_UNITS`).
+
 The functions build :class:`matplotlib.figure.Figure` objects directly (no pyplot, no
 backend selection); :func:`kutta.plotting.common.png_bytes` renders them.
 """
@@ -24,6 +28,23 @@ MODEL_COLOUR = "tab:red"
 
 
 @dataclass(frozen=True)
+class Units:
+    """Units of the axes, as written in the labels: u, omega, t, du/dt and domega/dt."""
+
+    speed: str = "BL/s"
+    rate: str = "rad/s"
+    time: str = "s"
+    acceleration: str = "BL/s^2"
+    angular_acceleration: str = "rad/s^2"
+
+
+#: The swimmer's (and a robot's) units: BL/s, rad/s, s.
+SWIMMER_UNITS = Units()
+#: The dimensionless sleigh.
+SLEIGH_UNITS = Units("-", "-", "-", "-", "-")
+
+
+@dataclass(frozen=True)
 class CyclePanel:
     """One panel of Fig. 3a: the last part of the data's and the model's trajectories.
 
@@ -31,7 +52,8 @@ class CyclePanel:
         title: panel title, e.g. ``"tau = 1.0 sin t"``.
         data_u, data_omega: (N,) float64 u and omega of the data (swimmer [BL/s, rad/s] or
             sleigh [-]).
-        model_u, model_omega: (M,) float64 u and omega of the fitted sleigh [-].
+        model_u, model_omega: (M,) float64 u and omega of the fitted sleigh (the data's units).
+        units: units of the axes.
     """
 
     title: str
@@ -39,6 +61,7 @@ class CyclePanel:
     data_omega: np.ndarray
     model_u: np.ndarray
     model_omega: np.ndarray
+    units: Units = SWIMMER_UNITS
 
 
 @dataclass(frozen=True)
@@ -49,6 +72,7 @@ class VectorFieldPanel:
         title: column title.
         data_t, data_du, data_domega: (N,) float64 time and derivatives of the data.
         model_t, model_du, model_domega: (M,) float64 time and derivatives of the model.
+        units: units of u, omega and t (the derivatives' follow).
     """
 
     title: str
@@ -58,6 +82,7 @@ class VectorFieldPanel:
     model_t: np.ndarray
     model_du: np.ndarray
     model_domega: np.ndarray
+    units: Units = SWIMMER_UNITS
 
 
 def _check_pair(title: str, first: np.ndarray, second: np.ndarray, names: str) -> None:
@@ -81,8 +106,8 @@ def limit_cycle_figure(panels: Sequence[CyclePanel]) -> Figure:
         _check_pair(panel.title, panel.model_u, panel.model_omega, "model_u, model_omega")
         ax.plot(panel.data_u, panel.data_omega, color=DATA_COLOUR, label="data")
         ax.plot(panel.model_u, panel.model_omega, color=MODEL_COLOUR, label="fitted sleigh")
-        ax.set_xlabel("u")
-        ax.set_ylabel("omega")
+        ax.set_xlabel(f"u [{panel.units.speed}]")
+        ax.set_ylabel(f"omega [{panel.units.rate}]")
         ax.set_title(panel.title)
         ax.legend(loc="best")
     return figure
@@ -107,9 +132,10 @@ def vector_field_figure(panels: Sequence[VectorFieldPanel]) -> Figure:
         top.plot(panel.model_t, panel.model_du, color=MODEL_COLOUR, label="fitted sleigh")
         bottom.plot(panel.data_t, panel.data_domega, color=DATA_COLOUR)
         bottom.plot(panel.model_t, panel.model_domega, color=MODEL_COLOUR)
-        top.set_ylabel("du/dt")
-        bottom.set_ylabel("domega/dt")
-        bottom.set_xlabel("t")
+        units = panel.units
+        top.set_ylabel(f"du/dt [{units.acceleration}]")
+        bottom.set_ylabel(f"domega/dt [{units.angular_acceleration}]")
+        bottom.set_xlabel(f"t [{units.time}]")
         top.set_title(panel.title)
         top.legend(loc="best")
     return figure
