@@ -13,14 +13,14 @@ from kutta.errors import ParameterError
 from kutta.identify.dataset import (
     BACKENDS,
     build_dataset,
-    load_dataset,
     save_dataset,
 )
 from kutta.identify.fit import METHODS
+from kutta.identify.measured import describe_preprocessing, load_fit_input
 from kutta.identify.report import fit_report, write_fit_report
 
 
-@app.command()
+@app.command(short_help="Record forced transitions (s, tau, s_next) for the surrogate fit.")
 @reports_errors
 def dataset(
     out: Annotated[Path, typer.Option(help="The data-set file to write (.npz).")],
@@ -62,26 +62,39 @@ def dataset(
     typer.echo(f"wrote {len(data)} transitions ({backend}, tau = {amplitude:g} sin t) to {out}")
 
 
-@app.command()
+@app.command(short_help="Fit the sleigh surrogate to data sets or robot logs (Fig. 3).")
 @reports_errors
 def fit(
     files: Annotated[
         list[Path],
-        typer.Argument(help="One or two data sets from `kutta dataset` (e.g. A = 1.0 and 1.2)."),
+        typer.Argument(
+            help="One or two data sets from `kutta dataset` (e.g. A = 1.0 and 1.2), or "
+            "measured logs: CSV with a header t,u,omega,tau or .npz with those arrays "
+            "[s, BL/s, rad/s, torque in the fitted sleigh's units]."
+        ),
     ],
     out: Annotated[Path, typer.Option(help="Directory for params.toml, fit.json, Fig. 3.")],
     method: Annotated[
         str, typer.Option(help="One-step map: step (RK4, with c_w) or euler (eq. 11 as printed).")
     ] = "step",
+    dt: Annotated[
+        float | None,
+        typer.Option(help="Measured logs: resampling step [s] (default: their own or median)."),
+    ] = None,
     json: Annotated[bool, typer.Option("--json", help="Print the fits as JSON.")] = False,
 ) -> None:
-    """Fit the sleigh to each data set; write params.toml (params-2.toml), fit.json, Fig. 3."""
+    """Fit the sleigh to each data set; write params.toml (params-2.toml), fit.json, Fig. 3.
+
+    A measured log's torque is taken as held from each sample to the next; uneven samples
+    are interpolated linearly onto a uniform step. What was assumed is printed and stored
+    in fit.json (each fit's metadata.preprocessing).
+    """
     if not 1 <= len(files) <= 2:
         raise ParameterError(f"fit takes one or two data sets, got {len(files)}")
     if method not in METHODS:
         raise ParameterError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     checks.output_directory("--out", out)
-    datasets = [load_dataset(path) for path in files]
+    datasets = [load_fit_input(path, dt) for path in files]
     report = fit_report(files, datasets, method)
     write_fit_report(report, out)  # everything is computed: only now write
     fits, results = report.fits, report.results
@@ -90,12 +103,15 @@ def fit(
             {
                 "fits": [
                     {key: entry[key] for key in ("dataset", "params", "residual", "u0")}
+                    | {"preprocessing": entry["metadata"]["preprocessing"]}
                     for entry in fits
                 ]
             }
         )
         return
-    for path, result in zip(files, results, strict=True):
+    for path, data, result in zip(files, datasets, results, strict=True):
+        if data.metadata.preprocessing:
+            typer.echo(f"{path}: {describe_preprocessing(data.metadata.preprocessing)}")
         values = ", ".join(f"{key} = {value:.6g}" for key, value in result.params.as_dict().items())
         typer.echo(f"{path}: {values}; u0 error = {result.u0_error:.3g}")
     typer.echo(f"wrote {out}")

@@ -40,6 +40,8 @@ from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params, simulat
 
 #: Backends a data set can be recorded from.
 BACKENDS = ("swimmer", "sleigh")
+#: Sources of a data set: a backend, or a measured robot log (:mod:`kutta.identify.measured`).
+SOURCES = (*BACKENDS, "measured")
 #: Format tag stored in every data set's metadata.
 FORMAT = "kutta-transitions-v1"
 #: Keys of the arrays in a data-set file.
@@ -53,9 +55,10 @@ class DatasetMetadata:
     """What made a data set, stored beside its arrays.
 
     Attributes:
-        backend: one of :data:`BACKENDS`.
-        parameters: the backend's parameters by field name (JSON values).
-        amplitude: forcing amplitude A of ``tau = A sin t`` [torque units].
+        backend: one of :data:`SOURCES` (``"measured"``: a robot's log).
+        parameters: the backend's parameters by field name (JSON values; {} if measured).
+        amplitude: forcing amplitude A of ``tau = A sin t`` [torque units]; None for a
+            measured log, whose torque is whatever was logged.
         dt: control interval, the time between ``state`` and ``next_state`` [s or -].
         duration: length of the recorded run [s or -].
         seed: seed of the measurement noise, or None when no randomness was used.
@@ -63,11 +66,13 @@ class DatasetMetadata:
         kutta_version: ``kutta.__version__`` of the writer.
         command: the command (or call) that made the data set.
         format: :data:`FORMAT`.
+        preprocessing: how the samples became transitions (a measured log's units,
+            resampling and torque hold; :func:`kutta.identify.measured.resample`), or {}.
     """
 
     backend: str
     parameters: dict[str, Any]
-    amplitude: float
+    amplitude: float | None
     dt: float
     duration: float
     seed: int | None = None
@@ -75,13 +80,16 @@ class DatasetMetadata:
     kutta_version: str = __version__
     command: str = ""
     format: str = FORMAT
+    preprocessing: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.backend not in BACKENDS:
-            raise ParameterError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
-        if not isinstance(self.parameters, dict):
-            raise ParameterError(f"parameters must be a mapping, got {self.parameters!r}")
-        object.__setattr__(self, "amplitude", checks.finite("amplitude", self.amplitude))
+        if self.backend not in SOURCES:
+            raise ParameterError(f"backend must be one of {SOURCES}, got {self.backend!r}")
+        for name in ("parameters", "preprocessing"):
+            if not isinstance(getattr(self, name), dict):
+                raise ParameterError(f"{name} must be a mapping, got {getattr(self, name)!r}")
+        if self.amplitude is not None or self.backend != "measured":
+            object.__setattr__(self, "amplitude", checks.finite("amplitude", self.amplitude))
         object.__setattr__(self, "dt", checks.positive("dt", self.dt))
         object.__setattr__(self, "duration", checks.positive("duration", self.duration))
         object.__setattr__(self, "noise", checks.non_negative("noise", self.noise))
@@ -242,9 +250,10 @@ def make_sleigh_dataset(
     metadata = DatasetMetadata(
         "sleigh", sleigh.as_dict(), amplitude, dt, duration, seed, noise, command=command
     )
+    amplitude = checks.finite("amplitude", amplitude)
     t, states, torque = simulate(
         sleigh,
-        lambda times: metadata.amplitude * np.sin(times),
+        lambda times: amplitude * np.sin(times),
         metadata.duration,
         metadata.dt,
         DEFAULT_SUBSTEPS,
@@ -291,7 +300,8 @@ def make_swimmer_dataset(
     metadata = DatasetMetadata(
         "swimmer", parameters, amplitude, dt, duration, seed, noise, command=command
     )
-    run = simulate_forced(resolved, metadata.amplitude, metadata.duration, control_dt=metadata.dt)
+    amplitude = checks.finite("amplitude", amplitude)
+    run = simulate_forced(resolved, amplitude, metadata.duration, control_dt=metadata.dt)
     u, omega = _add_noise(run.u, run.omega, metadata.noise, seed)
     return transitions_from_trajectory(run.t, u, omega, run.tau, metadata)
 
