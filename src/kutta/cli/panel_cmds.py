@@ -5,20 +5,24 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from kutta import checks
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError, SimulationError
+from kutta.fileio import write_json, write_text
 from kutta.panel import DEFAULT_PANELS
 
 
-@app.command()
+@app.command(short_help="Run the panel method's validation cases against their references.")
 @reports_errors
 def validate(
-    out: Annotated[Path | None, typer.Option(help="Directory for one PNG per case.")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Directory for table.md, table.json and one PNG per case."),
+    ] = None,
     quick: Annotated[bool, typer.Option(help="Cheaper version of every case.")] = False,
     json: Annotated[bool, typer.Option("--json", help="Print the table as JSON.")] = False,
 ) -> None:
@@ -32,6 +36,7 @@ def validate(
         started = time.perf_counter()
         result = case(quick)
         results.append((result, time.perf_counter() - started))
+    rows = [{**r.row(), "seconds": s} for r, s in results]
     if out is not None:
         from kutta.plotting.common import save_png
         from kutta.plotting.validation_extra import any_case_figure
@@ -39,8 +44,10 @@ def validate(
         for result, _ in results:
             slug = result.name.replace(" ", "-").replace(",", "")
             save_png(any_case_figure(result), out / f"{slug}.png")
+        write_text(out / "table.md", _markdown_table(rows))
+        write_json(out / "table.json", [_json_row(row) for row in rows])
     if json:
-        print_json([{**r.row(), "seconds": s} for r, s in results])
+        print_json(rows)
     else:
         typer.echo(
             f"{'case':<22} {'kutta':>12} {'reference':>12} {'error':>11} {'tolerance':>10}  ok"
@@ -55,7 +62,29 @@ def validate(
         raise SimulationError(f"validation failed: {', '.join(failed)}")
 
 
-@app.command()
+def _json_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A table row for table.json: a non-finite number (a broken case) becomes null."""
+    return {
+        key: None if isinstance(value, float) and not math.isfinite(value) else value
+        for key, value in row.items()
+    }
+
+
+def _markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The validation table as Markdown (what ``kutta validate --out`` writes to table.md)."""
+    lines = [
+        "| case | kutta | reference | error | tolerance | ok | seconds |",
+        "|---|---:|---:|---:|---:|---|---:|",
+    ]
+    lines += [
+        f"| {row['case']} | {row['kutta']:.6g} | {row['reference']:.6g} | {row['error']:.3e} "
+        f"| {row['tolerance']:.1e} | {'yes' if row['ok'] else 'NO'} | {row['seconds']:.2f} |"
+        for row in rows
+    ]
+    return "\n".join(lines) + "\n"
+
+
+@app.command(short_help="Swim the free swimmer from rest under tau = A sin t (Fig. 2b).")
 @reports_errors
 def swim(
     out: Annotated[Path, typer.Option(help="Directory for trajectory, wake and figure.")],

@@ -20,7 +20,7 @@ from kutta.cli.app import (
 from kutta.errors import ParameterError
 
 
-@app.command()
+@app.command(short_help="Run the whole pipeline, resumable, and write its report.md.")
 @reports_errors
 def reproduce(
     out: Annotated[Path, typer.Option(help="Directory of the reproduction.")] = Path(

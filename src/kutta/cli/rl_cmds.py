@@ -27,7 +27,7 @@ _STAGE_HELP = (
 )
 
 
-@app.command()
+@app.command(short_help="Train one stage of the curriculum.")
 @reports_errors
 def train(
     stage: Annotated[str, typer.Argument(help=_STAGE_HELP)],
@@ -82,7 +82,7 @@ def train(
     )
 
 
-@app.command()
+@app.command(short_help="Run a checkpoint's deterministic policy from rest and plot it.")
 @reports_errors
 def evaluate(
     checkpoint: CheckpointArgument,
@@ -125,7 +125,7 @@ def evaluate(
     print_json(report.summary())
 
 
-@app.command("plot-runs")
+@app.command("plot-runs", short_help="Plot one metrics column of several runs.")
 @reports_errors
 def plot_runs(
     runs: Annotated[list[Path], typer.Argument(help="Run directories (with metrics.csv).")],
@@ -139,5 +139,7 @@ def plot_runs(
 
     checks.output_file("--out", out)
     curves = {run.name: read_metrics(run, column) for run in runs}
+    if not any(values.size for _, values in curves.values()):
+        raise ParameterError(f"no run has a value in the column {column!r}: nothing to plot")
     save_png(learning_curves(curves, ylabel=column), out)
     print_json({"figure": str(out), "runs": [str(r) for r in runs]})

@@ -13,7 +13,7 @@ from kutta.cli.app import app, print_json, reports_errors
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams
 
 
-@app.command()
+@app.command(short_help="Simulate the forced sleigh from rest (Fig. 2a).")
 @reports_errors
 def sleigh(
     out: Annotated[Path, typer.Option(help="Directory for the trajectory, figure and summary.")],

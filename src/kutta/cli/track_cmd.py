@@ -20,7 +20,7 @@ _SPEEDS_HELP = (
 )
 
 
-@app.command()
+@app.command(short_help="Track a path with a trained policy and pure pursuit (Fig. 9).")
 @reports_errors
 def track(
     checkpoint: CheckpointArgument,

@@ -103,8 +103,11 @@ def read_metrics(run_dir: str | Path, column: str) -> tuple[np.ndarray, np.ndarr
         raise ParameterError(f"{path} does not exist")
     with path.open(encoding="utf-8") as handle:
         reader = csv.DictReader(handle)
-        if column not in (reader.fieldnames or ()):
-            raise ParameterError(f"{path} has no column {column!r}")
+        known = list(reader.fieldnames or ())
+        if column not in known:
+            raise ParameterError(
+                f"{path} has no column {column!r}; its columns: {', '.join(known) or 'none'}"
+            )
         rows = [row for row in reader if row.get(column)]
     return (
         np.array([int(r["iteration"]) for r in rows]),
