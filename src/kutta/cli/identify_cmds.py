@@ -103,7 +103,7 @@ def fit(
             {
                 "fits": [
                     {key: entry[key] for key in ("dataset", "params", "residual", "u0")}
-                    | {"preprocessing": entry["metadata"]["preprocessing"]}
+                    | {k: v for k, v in entry["metadata"].items() if k == "preprocessing" and v}
                     for entry in fits
                 ]
             }

@@ -211,3 +211,12 @@ def test_cli_refuses_a_malformed_log_in_one_line_and_writes_nothing(tmp_path: Pa
     assert len(result.stderr.strip().splitlines()) == 1
     assert "line 3, column 3 (omega)" in result.stderr
     assert not out.exists()
+
+
+def test_dt_is_refused_for_a_kutta_data_set(tmp_path: Path) -> None:
+    from kutta.identify import make_sleigh_dataset, save_dataset
+
+    save_dataset(tmp_path / "sleigh.npz", make_sleigh_dataset("low-speed", 1.0, 10.0))
+    with pytest.raises(ParameterError, match="--dt applies to measured logs"):
+        load_fit_input(tmp_path / "sleigh.npz", dt=0.1)
+    assert load_fit_input(tmp_path / "sleigh.npz").metadata.preprocessing == {}
