@@ -27,7 +27,7 @@ from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.pretrain import PretrainSettings
 from kutta.envs.spec import BACKENDS, EnvironmentSpec
-from kutta.envs.task import TARGET_SPEED_MAX, TaskConfig
+from kutta.envs.task import OBSERVATION_FIELDS, TARGET_SPEED_MAX, TaskConfig
 from kutta.errors import ParameterError
 from kutta.fileio import read_toml
 from kutta.sleigh import DEFAULT_SUBSTEPS
@@ -57,7 +57,14 @@ class EnvironmentConfig:
         episode_seconds: episode length [s] (a time limit, not a terminal state).
         torque_limit: ``tau_m``.
         substeps: sleigh RK4 steps per control interval.
-        swimmer: extra keyword arguments of ``kutta/Swimmer-v0``.
+        reward: weights of eq. (13) by name (``speed_squared``, ``speed_absolute``,
+            ``heading_squared``, ``heading_absolute``); empty: the paper's.
+        current: an ambient water current (``velocity = [U_x, U_y]`` [BL/s],
+            ``speed_amplitude``, ``direction_amplitude``, ``period``); empty: still water.
+        swimmer: extra keyword arguments of ``kutta/Swimmer-v0`` (``params``, ``foil``,
+            ``panels``, ``substeps``, ``current``, ``reward``, ``u_target_range``, ...;
+            docs/environments.md). ``observations`` other than the paper's and
+            ``wrappers`` are refused: the trainer cannot use them.
     """
 
     backend: str = "sleigh"
@@ -66,6 +73,8 @@ class EnvironmentConfig:
     episode_seconds: float = _TASK.episode_seconds
     torque_limit: float = _TASK.torque_limit
     substeps: int = DEFAULT_SUBSTEPS
+    reward: Mapping[str, Any] = field(default_factory=dict)
+    current: Mapping[str, Any] = field(default_factory=dict)
     swimmer: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -86,11 +95,15 @@ class EnvironmentConfig:
         keyword arguments (``params``, ``foil``, ``panels``, ``substeps``, task settings)
         take precedence over the shared task settings.
         """
-        task = {
+        task: dict[str, Any] = {
             "dt": self.dt,
             "episode_seconds": self.episode_seconds,
             "torque_limit": self.torque_limit,
         }
+        if self.reward:
+            task["reward"] = dict(self.reward)
+        if self.current:
+            task["current"] = dict(self.current)
         if self.backend == "sleigh":
             return EnvironmentSpec.sleigh(self.sleigh_params, self.substeps, **task)
         return EnvironmentSpec.swimmer(**{**task, **self.swimmer})
@@ -200,9 +213,15 @@ def check_resolved(config: TrainConfig) -> None:
     """
     table = "environment.swimmer" if config.environment.backend == "swimmer" else "environment"
     try:
-        config.environment.spec()
+        spec = config.environment.spec()
     except ParameterError as error:
         raise ParameterError(f"[{table}] {error}") from None
+    if spec.task.observations != OBSERVATION_FIELDS:
+        raise ParameterError(
+            f"[{table}] observations = {list(spec.task.observations)}: kutta train's actor "
+            f"and critic read the paper's observation {list(OBSERVATION_FIELDS)} only; "
+            "extra observations are for your own agents through gymnasium.make"
+        )
     for key, values in (
         ("evaluation_targets", config.evaluation_targets),
         ("pretrain.u_target", (config.pretrain.u_target,)),

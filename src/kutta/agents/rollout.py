@@ -183,9 +183,9 @@ def rollout(
 ) -> list[Trajectory]:
     """Run ``episodes`` with the actor in the loop, in lock step; their trajectories in order.
 
-    The sleigh runs through the compiled loop (:func:`sleigh_rollout`), the swimmer through
-    its vector environment (:func:`env_rollout`); both give the same trajectories for the
-    sleigh, bit for bit.
+    The sleigh runs through the compiled loop (:func:`sleigh_rollout`), the swimmer (and a
+    sleigh in a current) through its vector environment (:func:`env_rollout`); both give
+    the same trajectories for the sleigh, bit for bit.
 
     Args:
         actor: the actor's weights (state dict of float64 numpy arrays).
@@ -195,7 +195,7 @@ def rollout(
     Returns:
         B trajectories of ``environment.steps`` steps, in the order of ``episodes``.
     """
-    if isinstance(environment.params, SleighParams):
+    if isinstance(environment.params, SleighParams) and environment.current is None:
         return sleigh_rollout(actor, environment, episodes)
     return env_rollout(actor, environment, episodes)
 

@@ -11,6 +11,7 @@ from typing import Protocol
 import numpy as np
 
 from kutta import checks
+from kutta.errors import ParameterError
 from kutta.frames import to_world
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, advance
 from kutta.sleigh.dynamics import STATE_SIZE
@@ -36,6 +37,13 @@ class Backend(Protocol):
 
     def extras(self) -> dict[str, np.ndarray]:
         """Backend-specific info entries, each a (B,) or (B, k) array (forces, wake size)."""
+
+    def extra_observations(self) -> dict[str, np.ndarray]:
+        """(B,) arrays of the observation extras this backend has (a subset of
+        :data:`~kutta.envs.task.EXTRA_OBSERVATIONS`, named as there)."""
+
+    def set_params(self, params: object) -> None:
+        """Take new body parameters (same type) for the next episode; call before reset."""
 
     def outline(self, index: int) -> np.ndarray:
         """(K, 2) float64 outline of body ``index`` in the world frame [BL], for rendering."""
@@ -64,6 +72,9 @@ def foil_outline(points: int = 40, thickness: float = 0.18) -> np.ndarray:
 class SleighBackend:
     """B Chaplygin sleighs advanced together by the batched RK4 of :mod:`kutta.sleigh`."""
 
+    #: Observation extras the sleigh has: its sway velocity v = b omega (no fluid force).
+    EXTRA_OBSERVATIONS = ("v",)
+
     def __init__(
         self, params: SleighParams, batch_size: int, dt: float, substeps: int = DEFAULT_SUBSTEPS
     ) -> None:
@@ -87,6 +98,15 @@ class SleighBackend:
 
     def extras(self) -> dict[str, np.ndarray]:
         return {}
+
+    def extra_observations(self) -> dict[str, np.ndarray]:
+        # The knife-edge constraint fixes the sway velocity of C: v = b omega (eq. 1).
+        return {"v": self.params.constraint_distance * self._state[:, 1]}
+
+    def set_params(self, params: object) -> None:
+        if not isinstance(params, SleighParams):
+            raise ParameterError(f"params must be a SleighParams, got {params!r}")
+        self.params = params
 
     def outline(self, index: int) -> np.ndarray:
         _, _, x, y, theta = self._state[index]

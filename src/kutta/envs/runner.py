@@ -9,10 +9,11 @@ import numpy as np
 from kutta import checks
 from kutta.envs.backend import Backend
 from kutta.envs.task import (
+    OBSERVATION_FIELDS,
     SPEED_BOUND,
     YAW_RATE_BOUND,
     TaskConfig,
-    action_to_torque,
+    check_actions,
     observe,
     tracking_reward,
     validate_target_range,
@@ -36,8 +37,9 @@ class TaskRunner:
         self.u_target = np.full(size, self._range[0])
         self.theta_target = np.zeros(size)
         self.torque = np.zeros(size)
+        self.action_clipped = np.zeros(size, dtype=bool)
         self.steps = 0
-        self._observation = np.zeros((size, 4), dtype=np.float32)
+        self._observation = np.zeros((size, len(config.observations)), dtype=np.float32)
         self._theta_error = np.zeros(size)
 
     @property
@@ -57,7 +59,7 @@ class TaskRunner:
     def reset(
         self, rng: np.random.Generator, options: dict[str, Any] | None
     ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Start an episode; return (B, 4) observations and the info arrays."""
+        """Start an episode; return (B, n) observations and the info arrays."""
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
@@ -79,12 +81,15 @@ class TaskRunner:
         self.backend.reset(self._initial_states(options.get("initial_state")))
         self.steps = 0
         self.torque = np.zeros(size)
+        self.action_clipped = np.zeros(size, dtype=bool)
         self._update_observation()
         return self._observation.copy(), self.infos()
 
     def step(self, action: object) -> tuple[np.ndarray, np.ndarray, bool, dict[str, np.ndarray]]:
         """Apply B actions; return observations, rewards (eq. 13), truncation and infos."""
-        self.torque = action_to_torque(action, self.config.torque_limit, self.backend.batch_size)
+        values = check_actions(action, self.backend.batch_size)
+        self.action_clipped = np.abs(values) > 1.0
+        self.torque = self.config.torque_limit * np.clip(values, -1.0, 1.0)
         self.backend.step(self.torque)
         self.steps += 1
         self._update_observation()
@@ -104,7 +109,8 @@ class TaskRunner:
         return self._observation.copy()
 
     def infos(self) -> dict[str, np.ndarray]:
-        """Info arrays over the batch: pose, torque, time, targets and backend extras."""
+        """Info arrays over the batch: pose, torque (and whether the action was clipped),
+        time, targets and backend extras."""
         kinematics = self.backend.kinematics()
         size = self.backend.batch_size
         info: dict[str, np.ndarray] = {
@@ -114,6 +120,7 @@ class TaskRunner:
             "u": kinematics[:, 0].copy(),
             "omega": kinematics[:, 1].copy(),
             "torque": self.torque.copy(),
+            "action_clipped": self.action_clipped.copy(),
             "time": np.full(size, self.time),
             "u_target": self.u_target.copy(),
             "theta_target": self.theta_target.copy(),
@@ -123,8 +130,10 @@ class TaskRunner:
         return info
 
     def _update_observation(self) -> None:
+        names = self.config.observations
+        extras = self.backend.extra_observations() if names != OBSERVATION_FIELDS else None
         self._observation, self._theta_error = observe(
-            self.backend.kinematics(), self.theta_target, self.u_target
+            self.backend.kinematics(), self.theta_target, self.u_target, names, extras
         )
 
     def _per_body(self, name: str, value: object) -> np.ndarray:

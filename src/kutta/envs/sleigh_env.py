@@ -6,7 +6,7 @@ import os
 from typing import Any
 
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.swimming_env import SwimmingEnv
+from kutta.envs.swimming_env import EnvCreator, SwimmingEnv
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams
 
@@ -44,9 +44,12 @@ class SleighEnv(SwimmingEnv):
     ## Arguments
     ``params`` (a :class:`~kutta.sleigh.SleighParams`, a preset name ``"low-speed"`` /
     ``"high-speed"``, or a ``.toml`` file), ``substeps`` (RK4 steps per control step),
-    ``render_mode`` (``None`` or ``"rgb_array"``), and any
-    :class:`~kutta.envs.task.TaskConfig` field as a keyword (``u_target_range``, ``dt``,
-    ``episode_seconds``, ``torque_limit``, ``reward``).
+    ``render_mode`` (``None`` or ``"rgb_array"``), ``current`` (an ambient water current,
+    :class:`~kutta.envs.current.Current`), and any :class:`~kutta.envs.task.TaskConfig`
+    field as a keyword (``u_target_range``, ``dt``, ``episode_seconds``, ``torque_limit``,
+    ``reward``, ``observations``: the sleigh offers the extra ``v = b omega``, no fluid
+    force). Through ``gymnasium.make`` also ``wrappers``
+    (:func:`kutta.envs.wrappers.apply_wrappers`). All options: docs/environments.md.
     """
 
     def __init__(
@@ -58,6 +61,7 @@ class SleighEnv(SwimmingEnv):
     ) -> None:
         spec = EnvironmentSpec.sleigh(params, substeps, **task)
         super().__init__(spec.make_backend(1), spec.task, render_mode)
+        self.environment_spec = spec
 
 
 class SleighVectorEnv(SwimmingVectorEnv):
@@ -72,3 +76,8 @@ class SleighVectorEnv(SwimmingVectorEnv):
     ) -> None:
         spec = EnvironmentSpec.sleigh(params, substeps, **task)
         super().__init__(spec.make_backend(num_envs), spec.task)
+        self.environment_spec = spec
+
+
+#: ``kutta/Sleigh-v0``'s entry point: :class:`SleighEnv` with the ``wrappers`` keyword.
+make_sleigh_env = EnvCreator(SleighEnv)

@@ -20,13 +20,14 @@ from typing import Any
 
 from kutta import checks
 from kutta.envs.backend import Backend, SleighBackend
+from kutta.envs.current import Current, CurrentBackend
 from kutta.envs.swimmer_backend import SwimmerBackend, resolve_swimmer_params
-from kutta.envs.task import TaskConfig
+from kutta.envs.task import EXTRA_OBSERVATIONS, TaskConfig
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.errors import ParameterError
 from kutta.panel import DEFAULT_PANELS
-from kutta.panel.geometry import check_panels
-from kutta.panel.swimmer import FOILS, SwimmerParams
+from kutta.panel.geometry import Contour, check_panels
+from kutta.panel.swimmer import SwimmerParams, default_geometry
 from kutta.sleigh import DEFAULT_SUBSTEPS, SleighParams, resolve_params
 
 #: Backend names, in the order ``--backend`` lists them.
@@ -42,15 +43,20 @@ class EnvironmentSpec:
         task: the task's settings (control interval, episode length, ``tau_m``, reward).
         substeps: integration steps per control interval (the sleigh's RK4 steps, the
             swimmer's solver steps).
-        foil: the swimmer's foil, one of :data:`~kutta.panel.swimmer.FOILS` (swimmer only).
-        panels: panels on the swimmer's foil (swimmer only).
+        foil: the swimmer's foil (swimmer only): one of :data:`~kutta.panel.swimmer.FOILS`,
+            a NACA 4-digit code (``"naca0012"``, ``"naca2412"``), a Selig/Lednicer ``.dat``
+            coordinate file or a :class:`~kutta.panel.geometry.Contour`.
+        panels: panels on the swimmer's foil (swimmer only; even, >= 8).
+        current: the ambient water current (:class:`~kutta.envs.current.Current`), or
+            None for still water (the paper's).
     """
 
     params: SleighParams | SwimmerParams = field(default_factory=SleighParams.low_speed)
     task: TaskConfig = field(default_factory=TaskConfig)
     substeps: int = DEFAULT_SUBSTEPS
-    foil: str = "naca0018"
+    foil: str | Contour = "naca0018"
     panels: int = DEFAULT_PANELS
+    current: Current | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, SleighParams | SwimmerParams):
@@ -59,32 +65,56 @@ class EnvironmentSpec:
             )
         checks.positive_int("substeps", self.substeps)
         check_panels(self.panels)
-        if self.foil not in FOILS:
-            raise ParameterError(f"foil must be one of {FOILS}, got {self.foil!r}")
+        if isinstance(self.foil, os.PathLike):
+            object.__setattr__(self, "foil", os.fspath(self.foil))
+        if isinstance(self.params, SwimmerParams) or self.foil != "naca0018":
+            default_geometry(self.foil, self.panels)  # refuses a bad name, code or file
+        object.__setattr__(self, "current", Current.resolve(self.current))
+        backend = SleighBackend if isinstance(self.params, SleighParams) else SwimmerBackend
+        missing = [
+            name
+            for name in self.task.observations
+            if name in EXTRA_OBSERVATIONS and name not in backend.EXTRA_OBSERVATIONS
+        ]
+        if missing:
+            raise ParameterError(
+                f"observations {missing} need the swimmer backend: the sleigh has no fluid "
+                f"force or moment (it offers {', '.join(backend.EXTRA_OBSERVATIONS)}: "
+                "v = b omega, its knife-edge constraint)"
+            )
 
     @classmethod
     def sleigh(
         cls,
         params: SleighParams | str | os.PathLike[str] = "low-speed",
         substeps: int = DEFAULT_SUBSTEPS,
+        current: object = None,
         **task: Any,
     ) -> EnvironmentSpec:
-        """The sleigh (a preset name, a ``.toml`` file or parameters); ``task``: TaskConfig
-        fields (``dt``, ``episode_seconds``, ``torque_limit``, ...)."""
-        return cls(resolve_params(params), _task(task), substeps)
+        """The sleigh (a preset name, a ``.toml`` file or parameters); ``current`` as
+        :meth:`Current.resolve <kutta.envs.current.Current.resolve>` takes it; ``task``:
+        TaskConfig fields (``dt``, ``episode_seconds``, ``torque_limit``, ``reward``,
+        ``observations``, ...)."""
+        return cls(resolve_params(params), _task(task), substeps, current=_current(current))
 
     @classmethod
     def swimmer(
         cls,
         params: SwimmerParams | str | os.PathLike[str] | None = None,
-        foil: str = "naca0018",
+        foil: str | os.PathLike[str] | Contour = "naca0018",
         panels: int = DEFAULT_PANELS,
         substeps: int = 1,
+        current: object = None,
         **task: Any,
     ) -> EnvironmentSpec:
         """The swimmer (its defaults, a ``.toml`` file with a ``[swimmer]`` table, or
-        parameters); ``task``: TaskConfig fields."""
-        return cls(resolve_swimmer_params(params), _task(task), substeps, foil, panels)
+        parameters); ``foil``, ``panels``, ``current`` as the attributes; ``task``:
+        TaskConfig fields."""
+        if isinstance(foil, os.PathLike):
+            foil = os.fspath(foil)
+        return cls(
+            resolve_swimmer_params(params), _task(task), substeps, foil, panels, _current(current)
+        )
 
     @property
     def backend(self) -> str:
@@ -113,11 +143,16 @@ class EnvironmentSpec:
 
     def make_backend(self, batch_size: int) -> Backend:
         """A backend of ``batch_size`` bodies."""
+        backend: Backend
         if isinstance(self.params, SleighParams):
-            return SleighBackend(self.params, batch_size, self.task.dt, self.substeps)
-        return SwimmerBackend(
-            self.params, batch_size, self.task.dt, self.foil, self.panels, self.substeps
-        )
+            backend = SleighBackend(self.params, batch_size, self.task.dt, self.substeps)
+        else:
+            backend = SwimmerBackend(
+                self.params, batch_size, self.task.dt, self.foil, self.panels, self.substeps
+            )
+        if self.current is not None:
+            return CurrentBackend(backend, self.current)
+        return backend
 
     def make_vector_env(self, batch_size: int) -> SwimmingVectorEnv:
         """The task on ``batch_size`` bodies in lock step (one vector environment)."""
@@ -128,8 +163,20 @@ def _task(settings: dict[str, Any]) -> TaskConfig:
     known = {f.name for f in dataclasses.fields(TaskConfig)}
     unknown = sorted(set(settings) - known)
     if unknown:
+        if "wrappers" in unknown:
+            raise ParameterError(
+                "wrappers are Gymnasium wrappers of a single environment: pass them to "
+                "gymnasium.make (or kutta.envs.wrappers.apply_wrappers), not to an "
+                "EnvironmentSpec (so not to kutta train)"
+            )
+        allowed = sorted(known | {"params", "foil", "panels", "substeps", "current"})
         raise ParameterError(
-            f"unknown environment setting(s) {', '.join(unknown)}; allowed: "
-            f"{', '.join(sorted(known))}"
+            f"unknown environment setting(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
         )
+    if "observations" in settings and isinstance(settings["observations"], list):
+        settings = {**settings, "observations": tuple(settings["observations"])}
     return TaskConfig(**settings)
+
+
+def _current(value: object) -> Current | None:
+    return Current.resolve(value)

@@ -14,7 +14,8 @@ import numpy as np
 from kutta import checks
 from kutta.errors import ParameterError
 from kutta.panel import DEFAULT_PANELS
-from kutta.panel.swimmer import FOILS, Swimmer, SwimmerParams, default_geometry
+from kutta.panel.geometry import Contour, check_panels
+from kutta.panel.swimmer import Swimmer, SwimmerParams, default_geometry
 
 
 def resolve_swimmer_params(params: SwimmerParams | str | os.PathLike[str] | None) -> SwimmerParams:
@@ -31,22 +32,28 @@ def resolve_swimmer_params(params: SwimmerParams | str | os.PathLike[str] | None
 
 
 class SwimmerBackend:
-    """B free swimmers, each with its own wake, advanced one after the other."""
+    """B free swimmers, each with its own wake, advanced one after the other.
+
+    ``foil``: any foil :func:`~kutta.panel.swimmer.default_geometry` accepts (a name, a
+    NACA 4-digit code, a ``.dat`` file, a :class:`~kutta.panel.geometry.Contour`).
+    """
+
+    #: Observation extras the swimmer has: sway velocity, fluid force and moment.
+    EXTRA_OBSERVATIONS = ("v", "force_x", "force_y", "moment")
 
     def __init__(
         self,
         params: SwimmerParams,
         batch_size: int,
         dt: float,
-        foil: str = "naca0018",
+        foil: str | os.PathLike[str] | Contour = "naca0018",
         panels: int = DEFAULT_PANELS,
         substeps: int = 1,
     ) -> None:
-        if foil not in FOILS:
-            raise ParameterError(f"foil must be one of {FOILS}, got {foil!r}")
+        self.params = params
         self.batch_size = checks.positive_int("batch_size", batch_size)
         self.dt = checks.positive("dt", dt)
-        geometry = default_geometry(foil, checks.positive_int("panels", panels))
+        geometry = default_geometry(foil, check_panels(panels))
         self.swimmers = [
             Swimmer(params, geometry, control_dt=self.dt, substeps=substeps)
             for _ in range(self.batch_size)
@@ -72,6 +79,22 @@ class SwimmerBackend:
             "bound_circulation": np.array([s.bound_circulation for s in self.swimmers]),
             "wake_size": np.array([len(s.wake_circulations) for s in self.swimmers]),
         }
+
+    def extra_observations(self) -> dict[str, np.ndarray]:
+        forces = np.array([s.force_body for s in self.swimmers]).reshape(self.batch_size, 2)
+        return {
+            "v": np.array([s.v for s in self.swimmers]),
+            "force_x": forces[:, 0],
+            "force_y": forces[:, 1],
+            "moment": np.array([s.moment for s in self.swimmers]),
+        }
+
+    def set_params(self, params: object) -> None:
+        if not isinstance(params, SwimmerParams):
+            raise ParameterError(f"params must be a SwimmerParams, got {params!r}")
+        for swimmer in self.swimmers:
+            swimmer.set_params(params)
+        self.params = params
 
     def outline(self, index: int) -> np.ndarray:
         return self.swimmers[index].outline_world()

@@ -11,8 +11,10 @@ import os
 from typing import Any
 
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.swimming_env import SwimmingEnv
+from kutta.envs.swimming_env import EnvCreator, SwimmingEnv
+from kutta.envs.vector import SwimmingVectorEnv
 from kutta.panel import DEFAULT_PANELS
+from kutta.panel.geometry import Contour
 from kutta.panel.swimmer import SwimmerParams
 
 
@@ -32,16 +34,21 @@ class SwimmerEnv(SwimmingEnv):
 
     ## Arguments
     ``params`` (a :class:`~kutta.panel.swimmer.SwimmerParams`, ``None`` for the defaults,
-    or a ``.toml`` file with a ``[swimmer]`` table), ``foil`` (``"naca0018"`` or
-    ``"joukowski"``), ``panels``, ``substeps`` (solver steps per control step), ``render_mode``, and
-    any :class:`~kutta.envs.task.TaskConfig` field as a keyword (``u_target_range``,
-    ``dt``, ``episode_seconds``, ``torque_limit``, ``reward``).
+    or a ``.toml`` file with a ``[swimmer]`` table), ``foil`` (``"naca0018"``,
+    ``"joukowski"``, a NACA 4-digit code such as ``"naca2412"``, a Selig/Lednicer ``.dat``
+    file or a :class:`~kutta.panel.geometry.Contour`), ``panels``, ``substeps`` (solver
+    steps per control step), ``current`` (an ambient water current,
+    :class:`~kutta.envs.current.Current`), ``render_mode``, and any
+    :class:`~kutta.envs.task.TaskConfig` field as a keyword (``u_target_range``, ``dt``,
+    ``episode_seconds``, ``torque_limit``, ``reward``, ``observations``). Through
+    ``gymnasium.make`` also ``wrappers`` (:func:`kutta.envs.wrappers.apply_wrappers`).
+    All options: docs/environments.md.
     """
 
     def __init__(
         self,
         params: SwimmerParams | str | os.PathLike[str] | None = None,
-        foil: str = "naca0018",
+        foil: str | os.PathLike[str] | Contour = "naca0018",
         panels: int = DEFAULT_PANELS,
         substeps: int = 1,
         render_mode: str | None = None,
@@ -49,3 +56,26 @@ class SwimmerEnv(SwimmingEnv):
     ) -> None:
         spec = EnvironmentSpec.swimmer(params, foil, panels, substeps, **task)
         super().__init__(spec.make_backend(1), spec.task, render_mode)
+        self.environment_spec = spec
+
+
+class SwimmerVectorEnv(SwimmingVectorEnv):
+    """``num_envs`` swimmers in lock step (each with its own wake, stepped one after the
+    other); arguments as :class:`SwimmerEnv` (no ``render_mode`` or ``wrappers``)."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        params: SwimmerParams | str | os.PathLike[str] | None = None,
+        foil: str | os.PathLike[str] | Contour = "naca0018",
+        panels: int = DEFAULT_PANELS,
+        substeps: int = 1,
+        **task: Any,
+    ) -> None:
+        spec = EnvironmentSpec.swimmer(params, foil, panels, substeps, **task)
+        super().__init__(spec.make_backend(num_envs), spec.task)
+        self.environment_spec = spec
+
+
+#: ``kutta/Swimmer-v0``'s entry point: :class:`SwimmerEnv` with the ``wrappers`` keyword.
+make_swimmer_env = EnvCreator(SwimmerEnv)

@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from kutta.envs.backend import Backend
 from kutta.envs.runner import RunnerAccess, TaskRunner
-from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
+from kutta.envs.task import TaskConfig, observation_bounds
 from kutta.errors import ParameterError
 
 RENDER_MODES = ("rgb_array",)
@@ -40,7 +40,8 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
         self.config = config
         self.render_mode = render_mode
         self._runner = TaskRunner(backend, config)
-        self.observation_space = spaces.Box(OBSERVATION_LOW, OBSERVATION_HIGH, dtype=np.float32)
+        low, high = observation_bounds(config.observations)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._track: list[tuple[float, float]] = []
 
@@ -65,7 +66,7 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
     def set_targets(
         self, u_target: float | None = None, theta_target: float | None = None
     ) -> np.ndarray:
-        """Change the targets mid-episode; returns the updated (4,) observation."""
+        """Change the targets mid-episode; returns the updated observation."""
         observation: np.ndarray = self._runner.set_targets(u_target, theta_target)[0]
         return observation
 
@@ -80,6 +81,24 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
             wake=self.backend.wake(0),
             title=f"t = {self._runner.time:.1f} s",
         )
+
+
+class EnvCreator:
+    """An environment class with the ``wrappers`` keyword, as a Gymnasium entry point.
+
+    ``EnvCreator(SwimmerEnv)(wrappers={...}, **kwargs)`` is
+    ``apply_wrappers(SwimmerEnv(**kwargs), wrappers)``; ``metadata`` is the class's, so
+    ``gymnasium.make`` still sees its render modes.
+    """
+
+    def __init__(self, cls: type[SwimmingEnv]) -> None:
+        self.cls = cls
+        self.metadata = cls.metadata
+
+    def __call__(self, wrappers: object = None, **kwargs: Any) -> gymnasium.Env[Any, Any]:
+        from kutta.envs.wrappers import apply_wrappers
+
+        return apply_wrappers(self.cls(**kwargs), wrappers)
 
 
 def _first(infos: dict[str, np.ndarray]) -> dict[str, Any]:

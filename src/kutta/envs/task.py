@@ -15,6 +15,13 @@ index  name          meaning                                    bounds
 3      ``u_t``       target speed [BL/s]                        [0, :data:`TARGET_SPEED_MAX`]
 =====  ============  =========================================  ======================
 
+``TaskConfig.observations`` may choose other components by name, in any order, from
+:data:`OBSERVATION_NAMES`: the four above and the extras ``v`` (sway velocity of the centre
+of mass [BL/s]; on the sleigh ``b omega``, its knife-edge constraint), ``force_x``,
+``force_y`` (fluid force, body frame [mass BL/s^2]) and ``moment`` (fluid moment about the
+centre of mass [mass BL^2/s^2]; the swimmer only). Beyond the paper: its observation is
+the default four.
+
 The speed and yaw-rate bounds are a physical envelope far beyond what a torque of at most
 ``tau_m = 4`` reaches on either backend; a state outside them means the simulation has
 gone wrong, and the environment raises :class:`~kutta.errors.SimulationError` rather than
@@ -24,6 +31,7 @@ hand a learner a clipped or non-finite observation.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,8 +46,24 @@ SPEED_BOUND = 100.0
 YAW_RATE_BOUND = 100.0
 #: Largest target speed the task accepts [BL/s].
 TARGET_SPEED_MAX = 10.0
-#: Observation names, in order.
+#: Bound on the fluid force and moment components of the observation (an envelope).
+FORCE_BOUND = 1e4
+#: Observation names, in order: the paper's observation, the default.
 OBSERVATION_FIELDS = ("u", "omega", "theta_e", "u_t")
+#: Observation components a backend may add (:meth:`Backend.extra_observations`).
+EXTRA_OBSERVATIONS = ("v", "force_x", "force_y", "moment")
+#: Every observation component a task may ask for, with its (low, high) bounds.
+OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
+    "u": (-SPEED_BOUND, SPEED_BOUND),
+    "omega": (-YAW_RATE_BOUND, YAW_RATE_BOUND),
+    "theta_e": (-math.pi, math.pi),
+    "u_t": (0.0, TARGET_SPEED_MAX),
+    "v": (-SPEED_BOUND, SPEED_BOUND),
+    "force_x": (-FORCE_BOUND, FORCE_BOUND),
+    "force_y": (-FORCE_BOUND, FORCE_BOUND),
+    "moment": (-FORCE_BOUND, FORCE_BOUND),
+}
+OBSERVATION_NAMES = tuple(OBSERVATION_BOUNDS)
 
 OBSERVATION_LOW = np.array([-SPEED_BOUND, -YAW_RATE_BOUND, -math.pi, 0.0], dtype=np.float32)
 OBSERVATION_HIGH = np.array(
@@ -61,7 +85,25 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for name in ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute"):
-            object.__setattr__(self, name, checks.non_negative(name, getattr(self, name)))
+            value = checks.non_negative(f"reward.{name}", getattr(self, name))
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def resolve(cls, value: object) -> RewardWeights:
+        """A :class:`RewardWeights`, or one from a mapping of its field names."""
+        if isinstance(value, RewardWeights):
+            return value
+        if isinstance(value, Mapping):
+            known = ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute")
+            unknown = sorted(str(key) for key in value if key not in known)
+            if unknown:
+                raise ParameterError(
+                    f"unknown reward weight(s) {', '.join(unknown)}; allowed: {', '.join(known)}"
+                )
+            return cls(**value)
+        raise ParameterError(
+            f"reward must be a RewardWeights or a mapping of its weights, got {value!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -75,7 +117,11 @@ class TaskConfig:
         torque_limit: ``tau_m`` [-]; torque = ``torque_limit * action`` (PAPER-NOTES 10).
         u_target_range: (low, high) target speeds drawn uniformly at reset when the reset
             options give none; the curriculum widens it (a point (1, 1) at first).
-        reward: weights of eq. (13).
+        reward: weights of eq. (13): a :class:`RewardWeights` or a mapping of its fields
+            (``speed_squared``, ``speed_absolute``, ``heading_squared``,
+            ``heading_absolute``; each >= 0).
+        observations: names of the observation's components, in order, from
+            :data:`OBSERVATION_NAMES`; the paper's four by default.
     """
 
     dt: float = 0.1
@@ -83,8 +129,11 @@ class TaskConfig:
     torque_limit: float = 4.0
     u_target_range: tuple[float, float] = (1.0, 1.0)
     reward: RewardWeights = field(default_factory=RewardWeights)
+    observations: tuple[str, ...] = OBSERVATION_FIELDS
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "reward", RewardWeights.resolve(self.reward))
+        object.__setattr__(self, "observations", validate_observations(self.observations))
         object.__setattr__(self, "dt", checks.positive("dt", self.dt))
         seconds = checks.positive("episode_seconds", self.episode_seconds)
         object.__setattr__(self, "episode_seconds", seconds)
@@ -99,6 +148,33 @@ class TaskConfig:
     def episode_steps(self) -> int:
         """Control steps per episode."""
         return round(self.episode_seconds / self.dt)
+
+
+def validate_observations(value: object) -> tuple[str, ...]:
+    """Check a sequence of observation names against :data:`OBSERVATION_NAMES`."""
+    if isinstance(value, str) or not isinstance(value, tuple | list) or not value:
+        raise ParameterError(
+            f"observations must be a non-empty list of names from {OBSERVATION_NAMES}, "
+            f"got {value!r}"
+        )
+    names = tuple(value)
+    unknown = [name for name in names if name not in OBSERVATION_BOUNDS]
+    if unknown:
+        raise ParameterError(
+            f"unknown observation(s) {unknown}; allowed: {', '.join(OBSERVATION_NAMES)}"
+        )
+    if len(set(names)) != len(names):
+        raise ParameterError(f"observations must not repeat a name, got {list(names)}")
+    return names
+
+
+def observation_bounds(names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) float32 bounds of an observation of the components ``names``."""
+    if names == OBSERVATION_FIELDS:
+        return OBSERVATION_LOW, OBSERVATION_HIGH
+    low = np.array([OBSERVATION_BOUNDS[name][0] for name in names], dtype=np.float32)
+    high = np.array([OBSERVATION_BOUNDS[name][1] for name in names], dtype=np.float32)
+    return low, high
 
 
 def validate_target_range(value: object) -> tuple[float, float]:
@@ -141,7 +217,11 @@ def tracking_reward(
 
 
 def observe(
-    kinematics: np.ndarray, theta_target: np.ndarray, u_target: np.ndarray
+    kinematics: np.ndarray,
+    theta_target: np.ndarray,
+    u_target: np.ndarray,
+    names: tuple[str, ...] = OBSERVATION_FIELDS,
+    extras: Mapping[str, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Observation of a batch from its kinematics.
 
@@ -149,9 +229,11 @@ def observe(
         kinematics: (B, 5) float64, columns (u, omega, x, y, theta).
         theta_target: (B,) float64 target heading [rad].
         u_target: (B,) float64 target speed [BL/s].
+        names: the observation's components (:data:`OBSERVATION_NAMES`).
+        extras: (B,) arrays of the components of :data:`EXTRA_OBSERVATIONS` in ``names``.
 
     Returns:
-        ``(observation, theta_error)``: (B, 4) float32 and (B,) float64.
+        ``(observation, theta_error)``: (B, len(names)) float32 and (B,) float64.
 
     Raises:
         SimulationError: if a state is non-finite or outside the observation bounds.
@@ -175,7 +257,21 @@ def observe(
             f"{YAW_RATE_BOUND}, finite): u = {float(u[bad])!r}, omega = {float(omega[bad])!r}"
         )
     theta_error = wrap_angle(theta_target - kinematics[:, 4])
-    observation = np.stack([u, omega, theta_error, u_target], axis=1).astype(np.float32)
+    if names == OBSERVATION_FIELDS:
+        observation = np.stack([u, omega, theta_error, u_target], axis=1).astype(np.float32)
+        return observation, theta_error
+    columns = {"u": u, "omega": omega, "theta_e": theta_error, "u_t": u_target}
+    for name in names:
+        if name in columns:
+            continue
+        value = np.asarray((extras or {})[name], dtype=np.float64)
+        low, high = OBSERVATION_BOUNDS[name]
+        if not np.all(np.isfinite(value) & (value >= low) & (value <= high)):
+            raise SimulationError(
+                f"observation {name} left its envelope [{low}, {high}]: {value.tolist()}"
+            )
+        columns[name] = value
+    observation = np.stack([columns[name] for name in names], axis=1).astype(np.float32)
     return observation, theta_error
 
 
@@ -193,10 +289,15 @@ def action_to_torque(action: object, torque_limit: float, batch: int) -> np.ndar
     Returns:
         (B,) float64 torques ``tau_m * clip(action, -1, 1)``.
     """
+    torques: np.ndarray = torque_limit * np.clip(check_actions(action, batch), -1.0, 1.0)
+    return torques
+
+
+def check_actions(action: object, batch: int) -> np.ndarray:
+    """(B,) float64 actions as given (not clipped); ParameterError unless B finite numbers."""
     values = checks.numbers("action", action).reshape(-1)
     if values.size != batch:
         raise ParameterError(f"action must hold {batch} value(s) in [-1, 1], got {values.size}")
     if not np.all(np.isfinite(values)):
         raise ParameterError(f"action must be finite, got {values.tolist()}")
-    torques: np.ndarray = torque_limit * np.clip(values, -1.0, 1.0)
-    return torques
+    return values

@@ -19,7 +19,8 @@ from gymnasium.vector.utils import batch_space
 
 from kutta.envs.backend import Backend
 from kutta.envs.runner import RunnerAccess, TaskRunner
-from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW, TaskConfig
+from kutta.envs.task import TaskConfig, observation_bounds
+from kutta.errors import ParameterError
 
 
 class SwimmingVectorEnv(
@@ -33,9 +34,8 @@ class SwimmingVectorEnv(
         self.config = config
         self.num_envs = backend.batch_size
         self._runner = TaskRunner(backend, config)
-        self.single_observation_space = spaces.Box(
-            OBSERVATION_LOW, OBSERVATION_HIGH, dtype=np.float32
-        )
+        low, high = observation_bounds(config.observations)
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -73,8 +73,56 @@ class SwimmingVectorEnv(
         )
 
     def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
-        """Change the targets mid-episode (numbers or B values); return (B, 4) observations."""
+        """Change the targets mid-episode (numbers or B values); return (B, n) observations."""
         return self._runner.set_targets(u_target, theta_target)
+
+    # Gymnasium's vector-environment attribute API. The B bodies share one task, so a call
+    # or an attribute acts on all of them at once; results come back once per body, as
+    # SyncVectorEnv's do.
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call method ``name`` of this environment once (it acts on every body) or read
+        attribute ``name``; the result repeated ``num_envs`` times."""
+        attribute = self._attribute(name)
+        result = attribute(*args, **kwargs) if callable(attribute) else attribute
+        return tuple(result for _ in range(self.num_envs))
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Attribute ``name``, repeated ``num_envs`` times."""
+        value = self._attribute(name)
+        return tuple(value for _ in range(self.num_envs))
+
+    def set_attr(self, name: str, values: list[Any] | tuple[Any, ...] | Any) -> None:
+        """Set attribute ``name``: one value, or a list/tuple of ``num_envs`` values (as
+        Gymnasium's vector environments take them) that must all be equal, since the
+        bodies share the setting."""
+        self._attribute(name)
+        if isinstance(values, list | tuple):
+            if len(values) != self.num_envs:
+                raise ParameterError(
+                    f"set_attr({name!r}) takes one value or {self.num_envs} values (one per "
+                    f"sub-environment), got {len(values)}; to give one tuple to all, use "
+                    f"set_attr({name!r}, [value] * {self.num_envs})"
+                )
+            first = values[0]
+            if any(not _same(first, value) for value in values[1:]):
+                raise ParameterError(
+                    f"the {self.num_envs} bodies of this batched environment share {name!r}: "
+                    f"set_attr needs one value for all, got {list(values)!r}"
+                )
+            values = first
+        setattr(self, name, values)
+
+    def _attribute(self, name: str) -> Any:
+        if name.startswith("_") or not hasattr(self, name):
+            raise ParameterError(f"{type(self).__name__} has no public attribute {name!r}")
+        return getattr(self, name)
+
+
+def _same(first: Any, other: Any) -> bool:
+    try:
+        return bool(np.array_equal(first, other))
+    except (TypeError, ValueError):
+        return bool(first == other)
 
 
 def _stack_infos(infos: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -19,7 +19,9 @@ foil and an ellipse.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -200,6 +202,126 @@ def naca_symmetric(
     upper = np.column_stack([x, half])
     lower = np.column_stack([x, -half])
     return Contour(_close_from_surfaces(upper, lower), True, f"naca00{round(100 * t):02d}")
+
+
+def naca4(code: str, panels: int = 100, spacing: str = "trailing-edge") -> Contour:
+    """A NACA 4-digit section ``"MPTT"`` with a closed trailing edge, chord frame.
+
+    M is the maximum camber in % of the chord, P its chord station in tenths, TT the
+    thickness in %. The standard formulas: thickness ``y_t`` as :func:`naca_symmetric`
+    (the closed-trailing-edge coefficient -0.1036), camber line
+    ``y_c = m / p^2 (2 p x - x^2)`` for ``x < p`` and
+    ``m / (1 - p)^2 (1 - 2 p + 2 p x - x^2)`` beyond, the thickness laid off normal to
+    the camber line. A symmetric code (``"00TT"``) is exactly :func:`naca_symmetric`.
+
+    >>> naca4("2412", 80).panels
+    80
+    """
+    digits = code[4:] if code.lower().startswith("naca") else code
+    if len(digits) != 4 or not digits.isdigit():
+        raise ParameterError(f"a NACA 4-digit code is four digits (e.g. '2412'), got {code!r}")
+    m, p, t = int(digits[0]) / 100.0, int(digits[1]) / 10.0, int(digits[2:]) / 100.0
+    if t == 0.0:
+        raise ParameterError(f"NACA {digits}: the thickness (last two digits) must be > 0")
+    if m == 0.0:
+        if p != 0.0:
+            raise ParameterError(f"NACA {digits}: a symmetric section has P = 0 (00{digits[2:]})")
+        return naca_symmetric(t, panels, spacing)
+    if p == 0.0:
+        raise ParameterError(f"NACA {digits}: a cambered section needs P in 1..9")
+    x = chord_stations(panels, spacing)
+    a0, a1, a2, a3, a4 = NACA_COEFFICIENTS
+    half = 5.0 * t * (a0 * np.sqrt(x) + x * (a1 + x * (a2 + x * (a3 + x * a4))))
+    half[0] = 0.0
+    front = x < p
+    camber = np.where(
+        front,
+        m / p**2 * (2.0 * p * x - x**2),
+        m / (1.0 - p) ** 2 * (1.0 - 2.0 * p + 2.0 * p * x - x**2),
+    )
+    slope = np.where(front, 2.0 * m / p**2 * (p - x), 2.0 * m / (1.0 - p) ** 2 * (p - x))
+    camber[0] = 0.0  # the camber line ends on the chord at the TE
+    angle = np.arctan(slope)
+    upper = np.column_stack([x - half * np.sin(angle), camber + half * np.cos(angle)])
+    lower = np.column_stack([x + half * np.sin(angle), camber - half * np.cos(angle)])
+    return Contour(_close_from_surfaces(upper, lower), True, f"naca{digits}")
+
+
+def read_airfoil(
+    path: str | os.PathLike[str], panels: int = 100, spacing: str = "trailing-edge"
+) -> Contour:
+    """A foil from a Selig or Lednicer coordinate file (``.dat``), repanelled, chord frame.
+
+    Selig: a name line, then x y pairs from the TE over the upper surface to the LE and
+    back along the lower one. Lednicer: a name line, a line with the point counts of the
+    two surfaces, then each surface from LE to TE. The coordinates are scaled to a chord
+    of 1 (LE at x = 0, TE at x = 1), each surface is interpolated linearly at the chord
+    stations of ``spacing``, and an open trailing edge is closed by shearing each surface
+    by ``x`` times its TE offset from the mean TE point (the swimmer needs a sharp TE).
+    """
+    file = Path(path)
+    try:
+        lines = file.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError as error:
+        raise ParameterError(f"foil file {file}: cannot be read ({error.strerror})") from None
+    rows: list[tuple[float, float]] = []
+    for number, line in enumerate(lines[1:], start=2):
+        fields = line.replace(",", " ").split()
+        if not fields:
+            continue
+        try:
+            x, y = (float(v) for v in fields[:2])
+        except ValueError:
+            raise ParameterError(
+                f"foil file {file}, line {number}: expected two numbers 'x y', got {line!r}"
+            ) from None
+        if len(fields) != 2 or not (math.isfinite(x) and math.isfinite(y)):
+            raise ParameterError(
+                f"foil file {file}, line {number}: expected two finite numbers, got {line!r}"
+            )
+        rows.append((x, y))
+    if len(rows) < 6:
+        raise ParameterError(f"foil file {file}: needs at least 6 points, got {len(rows)}")
+    data = np.array(rows)
+    first = data[0]
+    if first[0] > 1.5 and first[1] > 1.5 and first[0] == int(first[0]):  # Lednicer counts
+        count_upper, count_lower = int(first[0]), int(first[1])
+        if count_upper + count_lower != len(data) - 1:
+            raise ParameterError(
+                f"foil file {file}: Lednicer counts {count_upper} + {count_lower} do not match "
+                f"the {len(data) - 1} points that follow"
+            )
+        upper = data[1 : 1 + count_upper][::-1]  # TE -> LE
+        lower = data[1 + count_upper :][::-1]
+    else:
+        lead = int(np.argmin(data[:, 0]))
+        upper, lower = data[: lead + 1], data[lead:][::-1]  # both TE -> LE
+    le_x = float(min(upper[:, 0].min(), lower[:, 0].min()))
+    chord = float(max(upper[:, 0].max(), lower[:, 0].max())) - le_x
+    if chord <= 0.0:
+        raise ParameterError(f"foil file {file}: the points span no chord")
+    stations = chord_stations(panels, spacing)
+    surfaces = []
+    for surface in (upper, lower):
+        xs = (surface[::-1, 0] - le_x) / chord  # LE -> TE
+        if np.any(np.diff(xs) <= 0.0):
+            raise ParameterError(
+                f"foil file {file}: x must increase from the LE to the TE along each surface"
+            )
+        xs[0], xs[-1] = 0.0, 1.0
+        surfaces.append(np.interp(stations, xs, surface[::-1, 1] / chord))
+    y_upper, y_lower = surfaces
+    le_y = 0.5 * (y_upper[-1] + y_lower[-1])
+    te_y = 0.5 * (y_upper[0] + y_lower[0])
+    y_upper = y_upper - le_y - stations * (y_upper[0] - te_y)
+    y_lower = y_lower - le_y - stations * (y_lower[0] - te_y)
+    y_upper[-1] = y_lower[-1] = 0.0
+    if np.any(y_upper[1:-1] <= y_lower[1:-1]):
+        raise ParameterError(f"foil file {file}: the upper surface must lie above the lower one")
+    nodes = _close_from_surfaces(
+        np.column_stack([stations, y_upper]), np.column_stack([stations, y_lower])
+    )
+    return Contour(nodes, True, file.stem)
 
 
 def ellipse(

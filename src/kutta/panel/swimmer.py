@@ -38,7 +38,8 @@ from kutta.panel.flow import UnsteadyFlow, adams_bashforth, copied
 from kutta.panel.geometry import Contour
 from kutta.panel.solver import BodySolver, SolverOptions, StepSystem, backward_difference
 
-#: Foil shapes selectable by name.
+#: Foil shapes selectable by name (besides any NACA 4-digit code "naca" + MPTT and a
+#: Selig/Lednicer ``.dat`` file, see :func:`default_geometry`).
 FOILS = ("naca0018", "joukowski")
 #: Relative step of the finite-difference Jacobian of the body-fluid iteration.
 _FD_STEP = 1e-7
@@ -49,13 +50,38 @@ _FRESH_JACOBIAN = 8
 _MAX_HALVINGS = 3
 
 
-def default_geometry(foil: str = "naca0018", panels: int = DEFAULT_PANELS) -> Contour:
-    """The swimmer's foil in its chord frame: NACA 0018, or a 12 %-thick Joukowski foil."""
+def default_geometry(
+    foil: str | os.PathLike[str] | Contour = "naca0018", panels: int = DEFAULT_PANELS
+) -> Contour:
+    """The swimmer's foil in its chord frame.
+
+    ``foil`` is ``"naca0018"`` (the paper's), ``"joukowski"`` (12 % thick), any NACA
+    4-digit code such as ``"naca0012"`` or ``"naca2412"`` (:func:`geometry.naca4`), a
+    Selig or Lednicer coordinate file ending in ``.dat`` (:func:`geometry.read_airfoil`,
+    repanelled to ``panels``), or a :class:`Contour` (used as it is; ``panels`` ignored).
+    """
+    if isinstance(foil, Contour):
+        return foil
+    if not isinstance(foil, str | os.PathLike):
+        raise ParameterError(f"foil must be a name, a .dat file or a Contour, got {foil!r}")
     if foil == "naca0018":
         return geometry.naca_symmetric(0.18, panels)
     if foil == "joukowski":
         return geometry.joukowski(1.0, -0.1, panels).contour
-    raise ParameterError(f"foil must be one of {FOILS}, got {foil!r}")
+    allowed = (
+        f"foil must be one of {FOILS}, a NACA 4-digit code such as 'naca0012', a .dat "
+        f"coordinate file or a Contour, got {foil!r}"
+    )
+    if os.fspath(foil).lower().endswith(".dat"):
+        return geometry.read_airfoil(foil, panels)
+    if isinstance(foil, str) and foil.lower().startswith("naca"):
+        try:
+            return geometry.naca4(foil[4:], panels)
+        except ParameterError as error:
+            if "panels" in str(error):
+                raise
+            raise ParameterError(f"{allowed} ({error})") from None
+    raise ParameterError(allowed)
 
 
 @dataclass(frozen=True)
@@ -196,6 +222,28 @@ class Swimmer:
         self._force = np.zeros(2)
         self._moment = 0.0
         self.retries = 0
+
+    def set_params(self, params: SwimmerParams) -> None:
+        """Take new body parameters (mass, inertia, dissipation) for the next steps.
+
+        The fluid's and the solver's settings and the centre of mass fix the flow solver
+        and the body frame, so they must stay as they are; typically called before
+        :meth:`reset` (per-episode randomisation).
+        """
+        if not isinstance(params, SwimmerParams):
+            raise ParameterError(f"params must be a SwimmerParams, got {params!r}")
+        fixed = ("density", "core_radius", "kutta", "center_of_mass")
+        changed = [name for name in fixed if getattr(params, name) != getattr(self.params, name)]
+        if changed:
+            raise ParameterError(
+                f"set_params can change the body's mass, inertia, damping and solver "
+                f"tolerances, not {', '.join(changed)} (build a new Swimmer)"
+            )
+        self.params = params
+        self._mass_diagonal = np.array([params.mass, params.mass, params.inertia])
+        self._damping_diagonal = np.array(
+            [params.damping_u, params.damping_v, params.damping_omega]
+        )
 
     def state(self) -> dict[str, object]:
         """A copy of everything the next steps depend on (body, history, flow), for
