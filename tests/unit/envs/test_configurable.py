@@ -48,9 +48,9 @@ def test_the_bar_make_and_check_env() -> None:
 
 def test_reward_weights_accepted_and_checked() -> None:
     assert TaskConfig(reward={"speed_squared": 3.0}).reward == RewardWeights(speed_squared=3.0)
-    with pytest.raises(ParameterError, match="unknown reward weight.*speed_cubed"):
+    with pytest.raises(ParameterError, match=r"unknown reward weight.*speed_cubed"):
         SleighEnv(reward={"speed_cubed": 1.0})
-    with pytest.raises(ParameterError, match="reward.speed_absolute"):
+    with pytest.raises(ParameterError, match=r"reward\.speed_absolute"):
         SleighEnv(reward={"speed_absolute": -1.0})
     with pytest.raises(ParameterError, match="reward must be"):
         SleighEnv(reward=[1.0])
@@ -80,7 +80,7 @@ def test_naca_four_digit_sections() -> None:
     for bad, match in (("24x2", "four digits"), ("0412", "P = 0"), ("2012", "P in 1..9")):
         with pytest.raises(ParameterError, match=match):
             geometry.naca4(bad)
-    with pytest.raises(ParameterError, match="foil must be one of.*naca00x2"):
+    with pytest.raises(ParameterError, match=r"foil must be one of.*naca00x2"):
         SwimmerEnv(foil="naca00x2")
 
 
@@ -139,7 +139,7 @@ def test_observation_extras() -> None:
     assert observation[1] == pytest.approx(b * info["omega"], rel=1e-6)
     with pytest.raises(ParameterError, match=r"\['force_x'\] need the swimmer backend"):
         SleighEnv(observations=("u", "force_x"))
-    with pytest.raises(ParameterError, match="unknown observation.*'w'"):
+    with pytest.raises(ParameterError, match=r"unknown observation.*'w'"):
         SleighEnv(observations=("u", "w"))
     with pytest.raises(ParameterError, match="repeat"):
         SleighEnv(observations=("u", "u"))
@@ -217,7 +217,7 @@ def test_action_latency_delays_by_k_steps() -> None:
     env.reset(seed=0)  # the FIFO is cleared
     *_, info = env.step(np.array([0.9], dtype=np.float32))
     assert info["applied_action"] == [0.0]
-    with pytest.raises(ParameterError, match="latency.steps"):
+    with pytest.raises(ParameterError, match=r"latency\.steps"):
         ActionLatency(SleighEnv(), steps=-1)
     with pytest.raises(ParameterError, match="finite"):
         env.step(np.array([np.nan], dtype=np.float32))
@@ -236,7 +236,7 @@ def test_body_randomization_resamples_at_reset() -> None:
     swimmer = env.unwrapped.backend.swimmers[0]
     assert swimmer.params.mass == env.params.mass
     assert swimmer._mass_diagonal[0] == env.params.mass
-    with pytest.raises(ParameterError, match="randomize.inertia"):
+    with pytest.raises(ParameterError, match=r"randomize\.inertia"):
         BodyRandomization(SleighEnv(), inertia=(0.0, 1.0))
     with pytest.raises(ParameterError, match="unknown wrapper"):
         apply_wrappers(SleighEnv(), {"blur": {}})
@@ -251,7 +251,8 @@ def test_current_a_body_at_the_waters_velocity_drifts_with_it() -> None:
     _, info = env.reset(seed=0)
     for _ in range(10):
         observation, *_, info = env.step(np.array([0.0], dtype=np.float32))
-    assert observation[0] == 0.0 and info["v"] == 0.0  # no speed through the water
+    assert observation[0] == 0.0
+    assert info["v"] == 0.0
     assert info["x"] == pytest.approx(0.3 * 1.0, rel=1e-12)
     assert info["y"] == pytest.approx(0.1 * 1.0, rel=1e-12)
     assert (info["current_x"], info["current_y"]) == (0.3, 0.1)
@@ -318,7 +319,8 @@ def test_swimmer_make_vec_and_attribute_api() -> None:
     observations, rewards, terminated, truncated, infos = envs.step(actions)
     assert envs.observation_space.contains(observations)
     np.testing.assert_array_equal(infos["action_clipped"], [False, True])
-    assert rewards.shape == (2,) and terminated.shape == truncated.shape == (2,)
+    assert rewards.shape == (2,)
+    assert terminated.shape == truncated.shape == (2,)
 
 
 @pytest.mark.parametrize("backend", ["Sleigh", "Swimmer"])
