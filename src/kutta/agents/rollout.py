@@ -59,6 +59,7 @@ from kutta.envs.task import (
     SPEED_BOUND,
     YAW_RATE_BOUND,
     action_to_torque,
+    check_initial_envelope,
     observe,
     validate_target_speed,
 )
@@ -266,11 +267,13 @@ def sleigh_rollout(
         constant = np.array([[e.theta_target for e in episodes]], dtype=np.float64)
         targets = np.repeat(constant, steps + 1, axis=0)
     checks.finite_array("theta_target", targets[0], (batch,))
+    name = "initial_state (u, omega, x, y, theta)"
     initial = checks.finite_array(
-        "initial_state (u, omega, x, y, theta)",
+        name,
         [np.zeros(STATE_SIZE) if e.initial_state is None else e.initial_state for e in episodes],
         (batch, STATE_SIZE),
     )
+    check_initial_envelope(name, initial)  # the environment's own check and message
     noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
     replace = np.stack([n.replace for n in noises], axis=1)
     replacement = np.stack([n.replacement for n in noises], axis=1)

@@ -10,10 +10,9 @@ from kutta import checks
 from kutta.envs.backend import Backend
 from kutta.envs.task import (
     OBSERVATION_FIELDS,
-    SPEED_BOUND,
-    YAW_RATE_BOUND,
     TaskConfig,
     check_actions,
+    check_initial_envelope,
     observe,
     tracking_reward,
     validate_target_range,
@@ -153,15 +152,7 @@ class TaskRunner:
         array = checks.numbers(name, value)
         if array.shape == (STATE_SIZE,):
             array = np.tile(array, (size, 1))
-        states = checks.finite_array(name, array, (size, STATE_SIZE))
-        if np.any(np.abs(states[:, 0]) > SPEED_BOUND) or np.any(
-            np.abs(states[:, 1]) > YAW_RATE_BOUND
-        ):
-            raise ParameterError(
-                f"{name} must start inside the physical envelope (|u| <= {SPEED_BOUND}, "
-                f"|omega| <= {YAW_RATE_BOUND}), got {states.tolist()}"
-            )
-        return states
+        return check_initial_envelope(name, checks.finite_array(name, array, (size, STATE_SIZE)))
 
 
 class RunnerAccess:

@@ -177,6 +177,17 @@ def observation_bounds(names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def check_initial_envelope(name: str, states: np.ndarray) -> np.ndarray:
+    """``states`` (B, 5) if their u and omega lie inside the physical envelope, else
+    ParameterError naming ``name`` (the reset's ``initial_state``)."""
+    if np.any(np.abs(states[:, 0]) > SPEED_BOUND) or np.any(np.abs(states[:, 1]) > YAW_RATE_BOUND):
+        raise ParameterError(
+            f"{name} must start inside the physical envelope (|u| <= {SPEED_BOUND}, "
+            f"|omega| <= {YAW_RATE_BOUND}), got {states.tolist()}"
+        )
+    return states
+
+
 def validate_target_range(value: object) -> tuple[float, float]:
     """Check a ``(low, high)`` target-speed range against [0, :data:`TARGET_SPEED_MAX`]."""
     low, high = checks.interval("u_target_range", value)

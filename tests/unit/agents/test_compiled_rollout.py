@@ -117,9 +117,9 @@ def test_a_state_leaving_the_envelope_raises_as_the_env_does() -> None:
 def test_a_bad_initial_state_raises_as_the_env_does() -> None:
     environment = EnvironmentSpec.sleigh(episode_seconds=1.0)
     episodes = [EpisodeSpec(0, 1.0), EpisodeSpec(1, 1.0, initial_state=(500.0, 0, 0, 0, 0))]
-    with pytest.raises(SimulationError) as from_env:
+    with pytest.raises(ParameterError, match="physical envelope") as from_env:
         env_rollout(_actor(0), environment, episodes)
-    with pytest.raises(SimulationError) as compiled:
+    with pytest.raises(ParameterError, match="physical envelope") as compiled:
         sleigh_rollout(_actor(0), environment, episodes)
     assert str(compiled.value) == str(from_env.value)
 
