@@ -15,7 +15,7 @@ _FORMAT_HELP = (
 )
 
 
-@app.command("export")
+@app.command("export", short_help="Export a trained policy as ONNX, TorchScript or C99 source.")
 @reports_errors
 def export(
     checkpoint: CheckpointArgument,

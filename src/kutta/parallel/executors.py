@@ -155,30 +155,43 @@ class ProcessPoolExecutor(Executor):
         schedule = Schedule(len(items), after, cost, on_done)
         attempts = dict.fromkeys(range(len(items)), 0)
         running: dict[futures.Future[R], int] = {}
+        # Items that were in flight when a worker died: any of them may have killed it, so
+        # they run one at a time until each has finished or died alone (and only a death
+        # alone counts as an attempt): an item is never blamed for its neighbour's crash.
+        suspects: set[int] = set()
         while not schedule.finished:
             pool = self._ensure_pool()
-            while schedule.has_ready() and len(running) < self.workers:
+            limit = 1 if suspects else self.workers
+            while schedule.has_ready() and len(running) < limit:
                 index = schedule.pop()
                 running[pool.submit(function, items[index])] = index
             done, _ = futures.wait(running, return_when=futures.FIRST_COMPLETED)
             broken = False
-            for future in done:
+            for future in sorted(done, key=running.__getitem__):
                 index = running.pop(future)
                 try:
                     result = future.result()
                 except BrokenProcessPool as error:
                     broken = True
-                    self._retry_or_raise(schedule, attempts, index, error, wait=False)
+                    if limit == 1:  # it died alone: it killed its worker
+                        suspects.discard(index)
+                        self._retry_or_raise(schedule, attempts, index, error, wait=False)
+                    else:
+                        suspects.add(index)
+                        schedule.requeue(index)
                 except ParameterError:
                     self._discard_pool(wait=True)
                     raise  # refused input fails the same way every time: report it as it is
                 except Exception as error:  # reported with the item
+                    suspects.discard(index)
                     self._retry_or_raise(schedule, attempts, index, error, wait=True)
                 else:
+                    suspects.discard(index)
                     schedule.finish(index, result)
             if broken:  # every item still on the broken pool fails too: run them again
                 for future, index in running.items():
                     future.cancel()
+                    suspects.add(index)
                     schedule.requeue(index)
                 running.clear()
                 self._discard_pool(wait=False)
