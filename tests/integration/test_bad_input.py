@@ -120,15 +120,17 @@ def test_resume_of_a_run_killed_before_it_wrote_anything_starts_it(tmp_path: Pat
         app,
         [
             "train",
-            "pretrain",
+            "surrogate-dpg-random-init",
             "--out",
             str(run),
             "--resume",
             "--no-progress",
-            "--set",
-            "pretrain.epochs=1",
             "--executor",
             "inprocess",
+            *("--set", "iterations=1", "--set", "trajectories_per_iteration=1"),
+            *("--set", "updates_per_iteration=1", "--set", "dpg.sample_size=16"),
+            *("--set", "environment.episode_seconds=2", "--set", "evaluate_every=0"),
+            *("--set", "tensorboard=false"),
         ],
     )
     assert result.exit_code == 0, result.output

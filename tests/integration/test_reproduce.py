@@ -27,6 +27,24 @@ TINY = Budget(
 )
 
 
+def test_one_stage_runs_writes_its_marker_and_a_rerun_reuses_it(tmp_path: Path) -> None:
+    out = tmp_path / "repro"
+    messages: list[str] = []
+    reproduce(out, TINY, log=messages.append, stages=("fig2",))
+    marker = json.loads((out / "fig2" / "stage.json").read_text())
+    assert marker["budget"] == "tiny"
+    assert marker["seconds"] > 0.0
+    assert (out / "fig2" / "fig2b.png").read_bytes()[:4] == b"\x89PNG"
+    text = (out / "report.md").read_text()
+    assert "| swimmer u0, A = 1.0 [BL/s] | 0.606 |" in text
+    assert "not run yet" in text  # the other stages
+    messages.clear()
+    reproduce(out, TINY, log=messages.append, stages=("fig2",))
+    assert len(messages) == 1
+    assert "[fig2] done earlier" in messages[0]
+
+
+@pytest.mark.slow
 def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Path) -> None:
     out = tmp_path / "repro"
     messages: list[str] = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 from stable_baselines3 import TD3
 
@@ -31,6 +32,7 @@ def _mean_return(model: TD3, seeds: list[int]) -> float:
     return float(np.mean(returns))
 
 
+@pytest.mark.slow
 def test_td3_improves_the_return() -> None:
     torch.set_num_threads(1)  # tiny networks: threads only add overhead
     torch.manual_seed(0)
