@@ -65,7 +65,7 @@ def test_pool_starts_dependents_only_after_their_inputs_and_keeps_workers_busy(
     log = tmp_path / "log"
     # 0 is long; 1 -> 2 -> 3 is a chain of short items that must run while 0 does.
     # The long item outlasts the chain by far, so the order holds on a loaded machine too.
-    items = [(0, str(log), 6.0), (1, str(log), 0.05), (2, str(log), 0.05), (3, str(log), 0.05)]
+    items = [(0, str(log), 3.0), (1, str(log), 0.05), (2, str(log), 0.05), (3, str(log), 0.05)]
     with ProcessPoolExecutor(workers=2) as pool:
         results = pool.map_scheduled(
             log_start_and_finish, items, after=[[], [], [1], [2]], cost=[3.0, 1.0, 1.0, 1.0]
