@@ -56,8 +56,10 @@ class DPGSettings:
         batch_size: mini-batch of each Adam step (Keras' default 32, deviations 25).
         gradient: dQ/da by ``"autograd"`` or ``"finite-difference"`` (eq. 17).
         finite_difference_step: ``da`` of eq. (17).
-        precision: arithmetic of the targets and the fits, ``"float64"`` or ``"float32"``
-            (as the paper's Keras); the networks stay float64 modules holding the values.
+        precision: arithmetic of the targets and the fits, ``"float32"`` (the default, as
+            the paper's Keras; 1.6x faster here, and the same final rewards as float64
+            within the spread of seeds: docs/rl.md) or ``"float64"``; the networks stay
+            float64 modules holding the values.
         adam: the optimiser's settings, shared by actor and critic.
     """
 
@@ -68,7 +70,7 @@ class DPGSettings:
     batch_size: int = 32
     gradient: str = "autograd"
     finite_difference_step: float = 1e-5
-    precision: str = "float64"
+    precision: str = "float32"
     adam: AdamSettings = field(default_factory=AdamSettings)
 
     def __post_init__(self) -> None:
