@@ -227,6 +227,9 @@ def env_rollout(
         observation, reward, terminated, truncated, info = env.step(
             raw_to_env_action(raw, limit)[:, None]
         )
+        if np.any(terminated):  # training data never holds a failed body: stop as before
+            env.close()
+            raise SimulationError(str(info["failure"][int(np.argmax(terminated))]))
         if targets is not None:  # the next step's target: s' is what the next action sees
             observation = env.set_targets(theta_target=targets[t + 1])
         recorder.actions[t], recorder.rewards[t], recorder.torque[t] = raw, reward, info["torque"]

@@ -31,6 +31,9 @@ class Backend(Protocol):
     def step(self, torque: np.ndarray) -> None:
         """Advance every body by one control interval under (B,) torques held constant."""
 
+    def reset_body(self, index: int, state: np.ndarray) -> None:
+        """Restart body ``index`` alone from the (5,) state (u, omega, x, y, theta)."""
+
     def kinematics(self) -> np.ndarray:
         """(B, 5) float64 current (u, omega, x, y, theta): body-frame speed and yaw rate,
         world-frame position [BL] and heading [rad]."""
@@ -92,6 +95,10 @@ class SleighBackend:
 
     def step(self, torque: np.ndarray) -> None:
         self._state = advance(self.params, self._state, torque, self.dt, self.substeps)
+
+    def reset_body(self, index: int, state: np.ndarray) -> None:
+        self._state = self._state.copy()
+        self._state[index] = state
 
     def kinematics(self) -> np.ndarray:
         return self._state

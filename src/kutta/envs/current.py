@@ -147,6 +147,11 @@ class CurrentBackend:
         self._offset = np.zeros(2)
         self._time = 0.0
 
+    def reset_body(self, index: int, state: np.ndarray) -> None:
+        inner = np.array(state, dtype=np.float64)
+        inner[2:4] -= self._offset  # the inner backend's positions are in the water's frame
+        self.inner.reset_body(index, inner)
+
     def step(self, torque: np.ndarray) -> None:
         self.inner.step(torque)
         self._offset = self._offset + self.current.displacement(self._time, self.dt)

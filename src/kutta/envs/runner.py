@@ -12,7 +12,9 @@ from kutta.envs.task import (
     OBSERVATION_FIELDS,
     TaskConfig,
     check_actions,
+    envelope_message,
     observe,
+    outside_envelope,
     tracking_reward,
     validate_initial_states,
     validate_target_range,
@@ -26,11 +28,21 @@ RESET_OPTIONS = ("u_target", "theta_target", "initial_state")
 
 
 class TaskRunner:
-    """Targets, step count, observation and reward of B bodies stepping together."""
+    """Targets, step count, observation and reward of B bodies stepping together.
 
-    def __init__(self, backend: Backend, config: TaskConfig) -> None:
+    With ``isolate_failures`` (the vector environment), a body whose state leaves the
+    physical envelope ends its own episode: :meth:`step` reports it terminated, with the
+    reason in ``info["failure"]`` and reward 0, and restarts it at rest where it last was
+    inside the envelope, while the other bodies run on. Without it (the single
+    environment) such a state raises :class:`~kutta.errors.SimulationError`.
+    """
+
+    def __init__(
+        self, backend: Backend, config: TaskConfig, isolate_failures: bool = False
+    ) -> None:
         self.backend = backend
         self.config = config
+        self.isolate_failures = isolate_failures
         self._range = config.u_target_range
         size = backend.batch_size
         self.u_target = np.full(size, self._range[0])
@@ -38,6 +50,7 @@ class TaskRunner:
         self.torque = np.zeros(size)
         self.action_clipped = np.zeros(size, dtype=bool)
         self.steps = 0
+        self.failure = np.full(size, "", dtype=object)
         self._observation = np.zeros((size, len(config.observations)), dtype=np.float32)
         self._theta_error = np.zeros(size)
 
@@ -81,21 +94,40 @@ class TaskRunner:
         self.steps = 0
         self.torque = np.zeros(size)
         self.action_clipped = np.zeros(size, dtype=bool)
+        self.failure = np.full(size, "", dtype=object)
         self._update_observation()
         return self._observation.copy(), self.infos()
 
-    def step(self, action: object) -> tuple[np.ndarray, np.ndarray, bool, dict[str, np.ndarray]]:
-        """Apply B actions; return observations, rewards (eq. 13), truncation and infos."""
+    def step(
+        self, action: object
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool, dict[str, np.ndarray]]:
+        """Apply B actions; return observations, rewards (eq. 13), (B,) terminated (only
+        with ``isolate_failures``), truncation and infos."""
         values = check_actions(action, self.backend.batch_size)
         self.action_clipped = np.abs(values) > 1.0
         self.torque = self.config.torque_limit * np.clip(values, -1.0, 1.0)
+        before = np.array(self.backend.kinematics(), dtype=np.float64)
         self.backend.step(self.torque)
         self.steps += 1
+        terminated = self._isolate(before) if self.isolate_failures else np.zeros(len(before), bool)
         self._update_observation()
         u = self.backend.kinematics()[:, 0]
         reward = tracking_reward(u, self.u_target, self._theta_error, self.config.reward)
+        reward[terminated] = 0.0
         truncated = self.steps >= self.config.episode_steps
-        return self._observation.copy(), reward, truncated, self.infos()
+        return self._observation.copy(), reward, terminated, truncated, self.infos()
+
+    def _isolate(self, before: np.ndarray) -> np.ndarray:
+        """(B,) bool: the bodies that left the envelope, each restarted at rest where it was."""
+        after = self.backend.kinematics()
+        failed = outside_envelope(after)
+        self.failure = np.full(len(failed), "", dtype=object)
+        for index in np.flatnonzero(failed):
+            self.failure[index] = envelope_message(float(after[index, 0]), float(after[index, 1]))
+            start = before[index].copy()
+            start[:2] = 0.0
+            self.backend.reset_body(int(index), start)
+        return failed
 
     def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
         """Change the targets mid-episode (path tracking); return the new observations."""
@@ -125,6 +157,8 @@ class TaskRunner:
             "theta_target": self.theta_target.copy(),
             "theta_error": self._theta_error.copy(),
         }
+        if self.isolate_failures:  # why a body's episode ended ("" while it runs)
+            info["failure"] = self.failure.copy()
         info.update(self.backend.extras())
         return info
 

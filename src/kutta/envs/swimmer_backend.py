@@ -63,6 +63,9 @@ class SwimmerBackend:
         for swimmer, state in zip(self.swimmers, initial_states, strict=True):
             swimmer.reset(state)
 
+    def reset_body(self, index: int, state: np.ndarray) -> None:
+        self.swimmers[index].reset(state)
+
     def step(self, torque: np.ndarray) -> None:
         for swimmer, tau in zip(self.swimmers, torque, strict=True):
             swimmer.step(float(tau))

@@ -57,7 +57,7 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        observation, reward, truncated, infos = self._runner.step(action)
+        observation, reward, _, truncated, infos = self._runner.step(action)
         info = _first(infos)
         self._track.append((info["x"], info["y"]))
         # The episode ends only by its time limit: never a terminal state.

@@ -235,6 +235,24 @@ def tracking_reward(
     )
 
 
+def envelope_message(u: float, omega: float) -> str:
+    """What went wrong when a body's (u, omega) left the physical envelope."""
+    return (
+        f"state left the physical envelope (|u| <= {SPEED_BOUND}, |omega| <= "
+        f"{YAW_RATE_BOUND}, finite): u = {u!r}, omega = {omega!r}"
+    )
+
+
+def outside_envelope(kinematics: np.ndarray) -> np.ndarray:
+    """(B,) bool: which bodies' (B, 5) kinematics are non-finite or beyond the bounds."""
+    u, omega = kinematics[:, 0], kinematics[:, 1]
+    finite = np.all(np.isfinite(kinematics), axis=1)
+    with np.errstate(invalid="ignore"):
+        inside = (np.abs(u) <= SPEED_BOUND) & (np.abs(omega) <= YAW_RATE_BOUND)
+    bad: np.ndarray = ~(finite & inside)
+    return bad
+
+
 def observe(
     kinematics: np.ndarray,
     theta_target: np.ndarray,
@@ -271,10 +289,7 @@ def observe(
                 | (np.abs(omega) > YAW_RATE_BOUND)
             )
         )
-        raise SimulationError(
-            f"state left the physical envelope (|u| <= {SPEED_BOUND}, |omega| <= "
-            f"{YAW_RATE_BOUND}, finite): u = {float(u[bad])!r}, omega = {float(omega[bad])!r}"
-        )
+        raise SimulationError(envelope_message(float(u[bad]), float(omega[bad])))
     theta_error = wrap_angle(theta_target - kinematics[:, 4])
     if names == OBSERVATION_FIELDS:
         observation = np.stack([u, omega, theta_error, u_target], axis=1).astype(np.float32)

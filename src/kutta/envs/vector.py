@@ -33,7 +33,7 @@ class SwimmingVectorEnv(
     def __init__(self, backend: Backend, config: TaskConfig) -> None:
         self.config = config
         self.num_envs = backend.batch_size
-        self._runner = TaskRunner(backend, config)
+        self._runner = TaskRunner(backend, config, isolate_failures=True)
         low, high = observation_bounds(config.observations)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -55,22 +55,21 @@ class SwimmingVectorEnv(
     def step(
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Step all B bodies with (B, 1) actions in [-1, 1]."""
+        """Step all B bodies with (B, 1) actions in [-1, 1].
+
+        A body that leaves the physical envelope is terminated alone (``info["failure"]``
+        says why; reward 0) and restarts at rest where it was; the others run on. All
+        bodies share the time limit, after which the whole batch resets.
+        """
         size = self.num_envs
         if self._needs_reset:
             observation, infos = self._runner.reset(self._rng, None)
             self._needs_reset = False
             zeros = np.zeros(size, dtype=bool)
             return observation, np.zeros(size), zeros, zeros.copy(), _stack_infos(infos)
-        observation, reward, truncated, infos = self._runner.step(actions)
+        observation, reward, terminated, truncated, infos = self._runner.step(actions)
         self._needs_reset = truncated
-        return (
-            observation,
-            reward,
-            np.zeros(size, dtype=bool),
-            np.full(size, truncated),
-            _stack_infos(infos),
-        )
+        return observation, reward, terminated, np.full(size, truncated), _stack_infos(infos)
 
     def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
         """Change the targets mid-episode (numbers or B values); return (B, n) observations."""
