@@ -27,8 +27,6 @@ import numpy as np
 from kutta import checks
 from kutta.agents.checkpoint import load_checkpoint
 from kutta.agents.networks import StateDict, raw_to_env_action
-from kutta.envs import SleighEnv
-from kutta.envs.swimmer_env import SwimmerEnv
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import validate_target_speed
 from kutta.errors import ParameterError
@@ -166,22 +164,6 @@ class ActorPolicy:
         raw = float(self.policy.raw(observation)[0])
         self.raw_outputs.append(raw)
         return np.asarray(raw_to_env_action(np.array([raw]), self.policy.torque_limit))
-
-
-def make_environment(
-    backend: str,
-    max_seconds: float,
-    sleigh_params: str = "low-speed",
-    swimmer_options: Mapping[str, Any] | None = None,
-) -> SwimmingEnv:
-    """The single-body environment of ``backend`` with episodes of ``max_seconds`` [s]."""
-    if backend not in TRACKING_BACKENDS:
-        raise ParameterError(
-            f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {backend!r}"
-        )
-    if backend == "sleigh":
-        return SleighEnv(params=sleigh_params, episode_seconds=max_seconds)
-    return SwimmerEnv(episode_seconds=max_seconds, **dict(swimmer_options or {}))
 
 
 def tracking_environment(
