@@ -4,11 +4,12 @@ Three DPG iterations of the surrogate stage on the Chaplygin sleigh (episodes, t
 rollout loop, the EnvironmentSpec, the replay buffer, the Adam fits, the curriculum, an
 evaluation and the checkpoints), then one rollout chunk of the final actor with Gaussian
 exploration. Every number of its summary is compared with
-``tests/data/sleigh_quick_summary.json`` to :data:`RELATIVE_TOLERANCE`: a refactor that
-changes what the training computes fails here. The comparison is not bit for bit because
-numba compiles the kernels for the host CPU with fastmath (the vector width decides how a
-sum is split), so two CPUs of the same kind but different instruction sets (AVX2 or
-AVX-512) differ in the last digits; a real change moves the numbers by far more. The
+``tests/data/sleigh_quick_summary.json``: bit for bit on a CPU with the vector instruction
+set the file was made on (it records it, :func:`vector_isa`), else to
+:data:`RELATIVE_TOLERANCE`. A refactor that changes what the training computes fails here.
+Across instruction sets the comparison cannot be exact: numba compiles the kernels for the
+host CPU with fastmath, and the vector width (AVX2 or AVX-512) decides how a sum is split,
+which moves the last digits; a real change moves the numbers by far more. The
 swimmer is left out on purpose (its physics changes under the panel-method work; the
 reproduction compares it).
 
@@ -65,6 +66,17 @@ RELATIVE_TOLERANCE = 1e-8
 ABSOLUTE_TOLERANCE = 1e-10
 
 
+def vector_isa() -> str:
+    """The widest x86 vector instruction set LLVM targets here ("avx512", "avx2" or "other")."""
+    import llvmlite.binding as llvm
+
+    features = llvm.get_host_cpu_features()
+    for name, key in (("avx512", "avx512f"), ("avx2", "avx2")):
+        if features.get(key):
+            return name
+    return "other"
+
+
 def _fingerprint(array: np.ndarray) -> list[float]:
     """Numbers that move when any entry of ``array`` does: sum, sum of squares, a weighted sum."""
     flat = np.ascontiguousarray(array, dtype=np.float64).ravel()
@@ -95,6 +107,7 @@ def quick_summary(directory: Path) -> dict[str, Any]:
     episodes = [EpisodeSpec(seed, 0.5 + 0.4 * seed, exploration=noise) for seed in range(4)]
     trajectories = rollout_episodes(networks["actor"], environment, episodes)
     return {
+        "vector_isa": vector_isa(),
         "best_reward": result.best_reward,
         "best_iteration": result.best_iteration,
         "metrics": [{key: float(value) for key, value in row.items() if value} for row in rows],
@@ -110,18 +123,21 @@ def quick_summary(directory: Path) -> dict[str, Any]:
     }
 
 
-def assert_close(actual: Any, expected: Any, where: str = "summary") -> None:
-    """Equal structure, equal whole numbers and keys, floats within the tolerances."""
+def assert_close(actual: Any, expected: Any, where: str = "summary", exact: bool = False) -> None:
+    """Equal structure, equal whole numbers and keys, floats equal (``exact``) or within
+    the tolerances."""
     if isinstance(expected, dict):
         assert isinstance(actual, dict), where
         assert sorted(actual) == sorted(expected), f"{where}: keys differ"
         for key in expected:
-            assert_close(actual[key], expected[key], f"{where}.{key}")
+            assert_close(actual[key], expected[key], f"{where}.{key}", exact)
     elif isinstance(expected, list):
         assert isinstance(actual, list), where
         assert len(actual) == len(expected), f"{where}: lengths differ"
         for index, (a, e) in enumerate(zip(actual, expected, strict=True)):
-            assert_close(a, e, f"{where}[{index}]")
+            assert_close(a, e, f"{where}[{index}]", exact)
+    elif exact:
+        assert actual == expected, f"{where}: {actual!r} != {expected!r} (bit for bit)"
     elif isinstance(expected, float) or isinstance(actual, float):
         assert abs(actual - expected) <= ABSOLUTE_TOLERANCE + RELATIVE_TOLERANCE * abs(expected), (
             f"{where}: {actual!r} != {expected!r}"
@@ -139,8 +155,9 @@ def test_tiny_sleigh_run_matches_the_stored_summary(tmp_path: Path) -> None:
     stored = json.loads(SUMMARY_FILE.read_text(encoding="utf-8"))
     # Through JSON, as stored: tuples become lists, floats keep every digit.
     actual = json.loads(summary_text(quick_summary(tmp_path)))
+    same_isa = actual.pop("vector_isa") == stored.pop("vector_isa", None)
     try:
-        assert_close(actual, stored)
+        assert_close(actual, stored, exact=same_isa)
     except AssertionError as error:
         raise AssertionError(
             f"the tiny sleigh run changed ({error}); if that is intended, regenerate "
