@@ -152,3 +152,12 @@ def analysis_window(name: str, window: float, duration: float, period: float) ->
             f"{name} must cover at least two forcing periods ({2.0 * period:.4g} s), got {window:g}"
         )
     return window
+
+
+def known_keys(what: str, keys: Any, allowed: Any) -> None:
+    """ParameterError ``unknown <what> a, b; allowed: ...`` if ``keys`` has names outside
+    ``allowed`` (listed in the given order); ``what`` names them, e.g. "reward weight(s)"."""
+    names = [str(name) for name in allowed]
+    unknown = sorted(str(key) for key in keys if str(key) not in names)
+    if unknown:
+        raise ParameterError(f"unknown {what} {', '.join(unknown)}; allowed: {', '.join(names)}")

@@ -106,11 +106,7 @@ class Current:
             return value
         if isinstance(value, Mapping):
             known = ("velocity", "speed_amplitude", "direction_amplitude", "period")
-            unknown = sorted(str(key) for key in value if key not in known)
-            if unknown:
-                raise ParameterError(
-                    f"unknown current setting(s) {', '.join(unknown)}; allowed: {', '.join(known)}"
-                )
+            checks.known_keys("current setting(s)", value, known)
             velocity = value.get("velocity", (0.0, 0.0))
             rest = {key: v for key, v in value.items() if key != "velocity"}
             return cls(tuple(velocity) if isinstance(velocity, Sequence) else velocity, **rest)

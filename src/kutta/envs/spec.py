@@ -161,18 +161,14 @@ class EnvironmentSpec:
 
 def _task(settings: dict[str, Any]) -> TaskConfig:
     known = {f.name for f in dataclasses.fields(TaskConfig)}
-    unknown = sorted(set(settings) - known)
-    if unknown:
-        if "wrappers" in unknown:
-            raise ParameterError(
-                "wrappers are Gymnasium wrappers of a single environment: pass them to "
-                "gymnasium.make (or kutta.envs.wrappers.apply_wrappers), not to an "
-                "EnvironmentSpec (so not to kutta train)"
-            )
-        allowed = sorted(known | {"params", "foil", "panels", "substeps", "current"})
+    if "wrappers" in settings:
         raise ParameterError(
-            f"unknown environment setting(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
+            "wrappers are Gymnasium wrappers of a single environment: pass them to "
+            "gymnasium.make (or kutta.envs.wrappers.apply_wrappers), not to an "
+            "EnvironmentSpec (so not to kutta train)"
         )
+    allowed = sorted(known | {"params", "foil", "panels", "substeps", "current"})
+    checks.known_keys("environment setting(s)", set(settings) - known, allowed)
     if "observations" in settings and isinstance(settings["observations"], list):
         settings = {**settings, "observations": tuple(settings["observations"])}
     return TaskConfig(**settings)

@@ -95,11 +95,7 @@ class RewardWeights:
             return value
         if isinstance(value, Mapping):
             known = ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute")
-            unknown = sorted(str(key) for key in value if key not in known)
-            if unknown:
-                raise ParameterError(
-                    f"unknown reward weight(s) {', '.join(unknown)}; allowed: {', '.join(known)}"
-                )
+            checks.known_keys("reward weight(s)", value, known)
             return cls(**value)
         raise ParameterError(
             f"reward must be a RewardWeights or a mapping of its weights, got {value!r}"
