@@ -38,10 +38,9 @@ from kutta.agents.networks import (
 )
 from kutta.agents.policy_record import (
     OBSERVATION_UNITS,
-    RECORD_FORMAT,
     PolicyRecord,
-    environment_to_dict,
     read_policy_record,
+    record_of,
 )
 from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.task import DEFAULT_TASK, OBSERVATION_FIELDS, OBSERVATION_HIGH, OBSERVATION_LOW
@@ -208,15 +207,8 @@ class Policy:
 
     def metadata(self) -> dict[str, Any]:
         """What an exported file records: layout, units, ``tau_m``, ``dt``, environment."""
-        environment = self.environment
         return {
-            "format": RECORD_FORMAT,
-            "observation": list(OBSERVATION_FIELDS),
-            "observation_units": list(OBSERVATION_UNITS),
-            "layer_sizes": list(layer_sizes(STATE_SIZE)),
-            "torque_limit": self.torque_limit,
-            "dt": self.dt,
-            "environment": None if environment is None else environment_to_dict(environment),
+            **record_of(self.torque_limit, self.dt, self.environment),
             "output": "torque = tau_m * tanh(a / tau_m), shape (B, 1), float32",
             "source": self.source,
         }

@@ -97,14 +97,21 @@ def environment_from_dict(entry: Any, source: str) -> EnvironmentSpec:
 
 def policy_record(spec: EnvironmentSpec) -> dict[str, Any]:
     """The ``policy`` entry of a checkpoint of an actor trained on ``spec``."""
+    return record_of(spec.torque_limit, spec.dt, spec)
+
+
+def record_of(
+    torque_limit: float, dt: float, environment: EnvironmentSpec | None
+) -> dict[str, Any]:
+    """The ``policy`` entry for ``tau_m``, ``dt`` and the training environment (if known)."""
     return {
         "format": RECORD_FORMAT,
         "observation": list(OBSERVATION_FIELDS),
         "observation_units": list(OBSERVATION_UNITS),
         "layer_sizes": list(layer_sizes(STATE_SIZE)),
-        "torque_limit": spec.torque_limit,
-        "dt": spec.dt,
-        "environment": environment_to_dict(spec),
+        "torque_limit": torque_limit,
+        "dt": dt,
+        "environment": None if environment is None else environment_to_dict(environment),
     }
 
 
