@@ -106,10 +106,14 @@ class TaskRunner:
         values = check_actions(action, self.backend.batch_size)
         self.action_clipped = np.abs(values) > 1.0
         self.torque = self.config.torque_limit * np.clip(values, -1.0, 1.0)
-        before = np.array(self.backend.kinematics(), dtype=np.float64)
+        size = self.backend.batch_size
+        terminated = np.zeros(size, dtype=bool)
+        if self.isolate_failures:  # where each body was, to restart a failed one there
+            before = np.array(self.backend.kinematics(), dtype=np.float64)
         self.backend.step(self.torque)
         self.steps += 1
-        terminated = self._isolate(before) if self.isolate_failures else np.zeros(len(before), bool)
+        if self.isolate_failures:
+            terminated = self._isolate(before)
         self._update_observation()
         u = self.backend.kinematics()[:, 0]
         reward = tracking_reward(u, self.u_target, self._theta_error, self.config.reward)

@@ -38,14 +38,17 @@ class Context:
         path.mkdir(parents=True, exist_ok=True)
         return path
 
-    def finished(self, stage: str) -> bool:
-        """True if ``stage`` has finished in ``out`` with this budget (its marker says so)."""
+    def finished_record(self, stage: str) -> dict[str, Any] | None:
+        """The marker of ``stage`` if it finished in ``out`` with this budget, else None."""
         marker = self.out / stage / "stage.json"
         if not marker.is_file():
-            return False
-        return bool(
-            json.loads(marker.read_text(encoding="utf-8")).get("budget") == self.budget.name
-        )
+            return None
+        record = json.loads(marker.read_text(encoding="utf-8"))
+        return dict(record) if record.get("budget") == self.budget.name else None
+
+    def finished(self, stage: str) -> bool:
+        """True if ``stage`` has finished in ``out`` with this budget (its marker says so)."""
+        return self.finished_record(stage) is not None
 
     def will_run(self, stage: str) -> bool:
         """True if this invocation is to run ``stage`` and it has not finished yet."""

@@ -22,7 +22,6 @@ last checkpoint):
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -47,8 +46,8 @@ def run_stage(context: Context, name: str, stage: Callable[[Context], dict[str, 
     on it (a killed and resumed stage counts both; :class:`~.progress.StageClock`).
     """
     marker = context.out / name / "stage.json"
-    if context.finished(name):
-        recorded = json.loads(marker.read_text(encoding="utf-8"))
+    recorded = context.finished_record(name)
+    if recorded is not None:
         context.log(f"[{name}] done earlier ({recorded['seconds']:.0f} s): reused")
         return False
     context.log(f"[{name}] running")
