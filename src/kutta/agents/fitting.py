@@ -251,6 +251,23 @@ def _forward_block(
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _forward_rows(
+    params: np.ndarray,
+    sizes: np.ndarray,
+    offsets: np.ndarray,
+    inputs: np.ndarray,
+    first: int,
+    rows: int,
+    acts_t: np.ndarray,
+) -> None:
+    """Forward pass of ``inputs[first : first + rows]``, feature-major in ``acts_t``."""
+    for k in range(sizes[0]):
+        for i in range(rows):
+            acts_t[k * rows + i] = inputs[first + i, k]
+    _forward_block(params, sizes, offsets, acts_t, rows)
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def batch_forward(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> np.ndarray:
     """The forward pass of the fits and the targets: (N, sizes[0]) -> (N, sizes[-1]).
 
@@ -267,10 +284,7 @@ def batch_forward(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) -> 
     last = sizes.sum() - sizes[layers]
     for first in range(0, count, _BLOCK_ROWS):
         rows = min(_BLOCK_ROWS, count - first)
-        for k in range(sizes[0]):
-            for i in range(rows):
-                acts_t[k * rows + i] = inputs[first + i, k]
-        _forward_block(params, sizes, offsets, acts_t, rows)
+        _forward_rows(params, sizes, offsets, inputs, first, rows, acts_t)
         for o in range(sizes[layers]):
             for i in range(rows):
                 out[first + i, o] = acts_t[(last + o) * rows + i]
@@ -294,10 +308,7 @@ def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) ->
     zero = out[:0].sum()  # 0 in the arithmetic's dtype
     for first in range(0, count, _BLOCK_ROWS):
         rows = min(_BLOCK_ROWS, count - first)
-        for k in range(sizes[0]):
-            for i in range(rows):
-                acts_t[k * rows + i] = inputs[first + i, k]
-        _forward_block(params, sizes, offsets, acts_t, rows)
+        _forward_rows(params, sizes, offsets, inputs, first, rows, acts_t)
         delta[: rows * sizes[layers]] = 1
         start = (sizes.sum() - sizes[layers]) * rows  # the output layer's activations
         for layer in range(layers - 1, -1, -1):
