@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from kutta import checks
 from kutta.agents.networks import STATE_SIZE, MultiLayerPerceptron, layer_sizes
 from kutta.errors import ParameterError
 from kutta.fileio import write_bytes, write_text
@@ -78,15 +79,10 @@ def output_paths(format_name: str, out: str | os.PathLike[str]) -> list[Path]:
             f"got suffix {target.suffix or '(none)'!r}"
         )
     paths = [target, target.with_suffix(".h")] if format_name == "c" else [target]
-    for path in paths:
-        if path.is_dir():
-            raise ParameterError(f"--out {str(path)!r} is a directory, not a file")
     folder = target.parent
-    if not folder.is_dir():
+    if not folder.is_dir():  # an export goes next to existing files: no folders are made
         raise ParameterError(f"--out {str(target)!r}: the folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ParameterError(f"--out {str(target)!r}: the folder {str(folder)!r} is not writable")
-    return paths
+    return [checks.output_file("--out", path) for path in paths]
 
 
 def export_policy(policy: Policy, format_name: str, out: str | os.PathLike[str]) -> list[Path]:
