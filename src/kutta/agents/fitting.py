@@ -37,6 +37,7 @@ import numba
 import numpy as np
 
 from kutta import checks
+from kutta.agents.microkernel import accumulate_product
 from kutta.agents.networks import MultiLayerPerceptron
 from kutta.errors import ParameterError, SimulationError
 
@@ -171,29 +172,6 @@ def fit(
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _accumulate_product(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> None:
-    """``c += a @ b`` for C-contiguous (M, K), (K, N) and (M, N) arrays of one dtype.
-
-    Row ``c[m]`` accumulates ``a[m, k] b[k]`` four k at a time: the inner loop runs over
-    contiguous N (SIMD) and loads and stores ``c[m]`` once per four products.
-    """
-    m_size, k_size = a.shape
-    n_size = b.shape[1]
-    for m in range(m_size):
-        k = 0
-        while k + 4 <= k_size:
-            a0, a1, a2, a3 = a[m, k], a[m, k + 1], a[m, k + 2], a[m, k + 3]
-            for n in range(n_size):
-                c[m, n] += a0 * b[k, n] + a1 * b[k + 1, n] + a2 * b[k + 2, n] + a3 * b[k + 3, n]
-            k += 4
-        while k < k_size:
-            a0 = a[m, k]
-            for n in range(n_size):
-                c[m, n] += a0 * b[k, n]
-            k += 1
-
-
-@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _layer_offsets(sizes: np.ndarray) -> np.ndarray:
     """(layers + 1,) int64: where layer l's weight starts in the flat vector (then the end)."""
     layers = sizes.size - 1
@@ -219,7 +197,7 @@ def _dense(
         value = params[bias + o]
         for i in range(rows):
             above[o, i] = value
-    _accumulate_product(params[offset:bias].reshape(n_out, n_in), below, above)
+    accumulate_product(params[offset:bias].reshape(n_out, n_in), below, above)
     if relu:
         for o in range(n_out):
             for i in range(rows):
@@ -317,7 +295,7 @@ def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) ->
             weights = params[offsets[layer] : offsets[layer] + n_out * n_in].reshape(n_out, n_in)
             entering = back[: rows * n_in].reshape(rows, n_in)
             entering[:] = 0
-            _accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, entering)
+            accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, entering)
             if layer == 0:
                 out[first : first + rows] = entering
             else:
@@ -356,8 +334,8 @@ def _fit_kernel(
     feature-major (``acts_t``, layer l as (sizes[l], rows)) and keeps a batch-major copy
     (``acts``, (rows, sizes[l])) for the backward pass, where ``delta`` (rows, n) and
     ``delta_t`` (n, rows) hold the gradient of the batch loss with respect to a layer's
-    pre-activations. Each product is laid out so that its inner loop runs over contiguous
-    memory (:func:`_accumulate_product`): W acts_t forward, delta_t acts for the weight
+    pre-activations. Each product (:func:`~kutta.agents.microkernel.accumulate_product`,
+    register tiles) reads contiguous rows: W acts_t forward, delta_t acts for the weight
     gradient, delta W for the deltas below.
     """
     dtype = params.dtype
@@ -430,7 +408,7 @@ def _fit_kernel(
                 weight_grad = grad[w0:b0].reshape(n_out, n_in)
                 weight_grad[:] = 0
                 entering = acts[units[layer] * rows : units[layer + 1] * rows].reshape(rows, n_in)
-                _accumulate_product(gradient_t, entering, weight_grad)
+                accumulate_product(gradient_t, entering, weight_grad)
                 for o in range(n_out):
                     total = zero
                     for i in range(rows):
@@ -440,7 +418,7 @@ def _fit_kernel(
                     below = back[: rows * n_in].reshape(rows, n_in)
                     below[:] = 0
                     weights = params[w0:b0].reshape(n_out, n_in)
-                    _accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, below)
+                    accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, below)
                     for i in range(rows):
                         for k in range(n_in):
                             value = below[i, k]
