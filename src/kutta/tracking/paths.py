@@ -6,8 +6,9 @@ lengths [BL] for the swimmer and in the sleigh's own dimensionless length unit f
 sleigh; kutta does not convert between them. Angles are radians, counter-clockwise from the
 world X axis.
 
-Constructors give the paper's three test paths (a line, a sinusoid, a circle); paths can be
-read from and written to a two-column CSV file ``x,y``. Distance queries are vectorised over
+Constructors give the paper's three test paths (a line, a sinusoid, a circle) and two beyond
+the paper (a square, a figure-eight: corners, and turns of both signs); paths can be read
+from and written to a two-column CSV file ``x,y``. Distance queries are vectorised over
 points and work segment by segment, so they are exact for the polyline (not for the curve it
 samples: a circle's chords lie inside it by at most the sagitta ``R (1 - cos(dphi / 2))``).
 """
@@ -37,6 +38,13 @@ MAX_COORDINATE = 1e9
 #: Most point-segment pairs held in memory at once by the distance queries [-].
 _PAIRS_PER_CHUNK = 1 << 20
 
+#: Most segments a constructed path may have [-].
+MAX_SEGMENTS = 10_000_000
+
+#: Perimeter of the lemniscate of Bernoulli of half-width 1 (2 varpi, varpi the lemniscate
+#: constant): Gamma(1/4)^2 / sqrt(2 pi) [-].
+LEMNISCATE_PERIMETER = math.gamma(0.25) ** 2 / math.sqrt(2.0 * math.pi)
+
 #: Header line accepted (and written) at the top of a path CSV file.
 CSV_HEADER = "x,y"
 
@@ -62,12 +70,33 @@ def _rotate(local: np.ndarray, heading: float) -> np.ndarray:
 def _segment_count(name: str, extent: float, spacing: float) -> int:
     """Whole number of segments of at most ``spacing`` covering ``extent`` (at least one)."""
     count = math.ceil(extent / spacing - 1e-9)  # 1e-9 [-]: length = k * spacing gives k
-    if count > 10_000_000:
+    if count > MAX_SEGMENTS:
         raise ParameterError(
             f"{name}: {extent!r} / spacing {spacing!r} needs {count} segments; "
-            "allowed: at most 10,000,000 (increase spacing)"
+            f"allowed: at most {MAX_SEGMENTS:,} (increase spacing)"
         )
     return max(count, 1)
+
+
+def _direction_sign(value: Any) -> float:
+    """+1.0 for ``counter_clockwise`` True, -1.0 for False; anything else is refused."""
+    if not isinstance(value, bool | np.bool_):
+        raise ParameterError(f"counter_clockwise must be True or False, got {value!r}")
+    return 1.0 if value else -1.0
+
+
+def _legs(corners: np.ndarray, spacing: float) -> np.ndarray:
+    """Points of the straight legs between consecutive rows of (M, 2) ``corners`` [BL], each
+    leg cut into equal segments no longer than ``spacing`` [BL]; every corner is a point."""
+    steps = np.diff(corners, axis=0)
+    lengths = np.hypot(*steps.T)
+    counts = np.maximum(np.ceil(lengths / spacing - 1e-9), 1).astype(np.int64)  # as above
+    leg = np.repeat(np.arange(counts.size), counts)
+    ends = np.cumsum(counts)
+    within = np.arange(int(ends[-1])) - np.repeat(ends - counts, counts) + 1
+    points = corners[leg] + (within / counts[leg])[:, None] * steps[leg]
+    points[ends - 1] = corners[1:]  # the corners themselves, free of rounding
+    return np.vstack((corners[:1], points))
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,16 +204,96 @@ class Path:
         size = checks.positive("radius", radius)
         phase = checks.finite("start_angle", start_angle)
         laps = checks.positive("turns", turns)
-        if not isinstance(counter_clockwise, bool | np.bool_):
-            raise ParameterError(
-                f"counter_clockwise must be True or False, got {counter_clockwise!r}"
-            )
+        sign = _direction_sign(counter_clockwise)
         sweep = 2.0 * np.pi * laps
         count = max(
             _segment_count("arc length", sweep * size, checks.positive("spacing", spacing)), 3
         )
-        angles = phase + (1.0 if counter_clockwise else -1.0) * np.linspace(0.0, sweep, count + 1)
+        angles = phase + sign * np.linspace(0.0, sweep, count + 1)
         return cls(middle + size * np.column_stack((np.cos(angles), np.sin(angles))))
+
+    @classmethod
+    def square(
+        cls,
+        side: float = 60.0,
+        start: Any = (0.0, 0.0),
+        heading: float = 0.0,
+        laps: float = 1.0,
+        spacing: float = DEFAULT_SPACING,
+        counter_clockwise: bool = True,
+    ) -> Path:
+        """A square of ``side`` [BL] run ``laps`` times [-], from the middle of one side.
+
+        The path starts at ``start`` [BL], (2,), heading along ``heading`` [rad], and turns
+        by +90 degrees (``counter_clockwise``) or -90 degrees at each corner; its length is
+        ``4 side laps`` exactly, and 1.0 lap closes it (its last point is its first). Every
+        corner is a point of the polyline; each side is cut into equal segments no longer
+        than ``spacing`` [BL].
+
+        >>> Path.square(side=2.0, spacing=1.0).points[:4].tolist()
+        [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 2.0]]
+        """
+        origin = _point("start", start)
+        size = checks.positive("side", side)
+        angle = checks.finite("heading", heading)
+        count = checks.positive("laps", laps)
+        step = checks.positive("spacing", spacing)
+        sign = _direction_sign(counter_clockwise)
+        total = 4.0 * size * count
+        # Every leg is at least one segment, and there are about total / side of them.
+        _segment_count("laps", total, min(step, size))
+        # Arc length of each corner from the start: side / 2, then every side.
+        corner_arcs = np.arange(0.5 * size, total - 1e-9 * size, size)  # 1e-9: no stub leg
+        half = 0.5 * size
+        cycle = np.array([[half, 0.0], [half, size], [-half, size], [-half, 0.0]])
+        corners = cycle[np.arange(corner_arcs.size) % 4]
+        end = _square_point(4.0 * size * (count - math.floor(count)), size)
+        local = np.vstack(([0.0, 0.0], corners, end))
+        local[:, 1] *= sign
+        return cls(origin + _rotate(_legs(local, step), angle))
+
+    @classmethod
+    def figure_eight(
+        cls,
+        half_width: float = 60.0,
+        start: Any = (0.0, 0.0),
+        heading: float = 0.0,
+        laps: float = 1.0,
+        spacing: float = DEFAULT_SPACING,
+        counter_clockwise: bool = True,
+    ) -> Path:
+        """A lemniscate of Bernoulli run ``laps`` times [-], from the tip of one lobe.
+
+        ``half_width`` a [BL] is the distance from the crossing to either tip: about the
+        crossing the curve is ``a (cos t, sin t cos t) / (1 + sin^2 t)``, a lap is
+        ``LEMNISCATE_PERIMETER * a = 5.2441 a`` long, its curvature runs from 0 at the
+        crossing to ``3 / a`` at the tips, and its branches cross at 90 degrees. The path
+        starts at the tip at ``start`` [BL], (2,), heading along ``heading`` [rad]; it turns
+        its first lobe counter-clockwise (``counter_clockwise``, the crossing ``a`` to the
+        left of the start) or clockwise (to the right), the second lobe the other way, and
+        1.0 lap closes it. Points are equally spaced in ``t`` with chords no longer than
+        ``spacing`` [BL] (closer near the crossing, where ``ds/dt = a / sqrt(2)``); the
+        tips and the crossing are points of the polyline.
+        """
+        origin = _point("start", start)
+        size = checks.positive("half_width", half_width)
+        angle = checks.finite("heading", heading)
+        count = checks.positive("laps", laps)
+        step = checks.positive("spacing", spacing)
+        sign = _direction_sign(counter_clockwise)
+        _segment_count("laps", 2.0 * math.pi * size * count, step)
+        # ds/dt = a / sqrt(1 + sin^2 t) <= a: a step dt = 2 pi / n keeps chords <= spacing.
+        per_lap = 4 * math.ceil(2.0 * math.pi * size / (4.0 * step) - 1e-9)  # quarters kept
+        end = 2.0 * math.pi * count
+        whole = math.floor(count * per_lap + 1e-9)
+        t = 2.0 * math.pi * np.arange(whole + 1) / per_lap
+        if end - t[-1] > 1e-6 * (2.0 * math.pi / per_lap):  # [-]: no stub segment at the end
+            t = np.append(t, end)
+        else:
+            t[-1] = end
+        scale = size / (1.0 + np.sin(t) ** 2)
+        local = np.column_stack((scale * np.cos(t) - size, sign * scale * np.sin(t) * np.cos(t)))
+        return cls(origin + _rotate(local, angle - sign * 0.5 * math.pi))
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike[str]) -> Path:
@@ -283,6 +392,22 @@ class Path:
                 step_squared[nearest]
             )
         return distance, arc
+
+
+def _square_point(arc: float, side: float) -> np.ndarray:
+    """(2,) point [BL] at ``arc`` [BL] along a counter-clockwise square of ``side`` [BL] that
+    starts at the origin, in the middle of its bottom side, heading along +x."""
+    half = 0.5 * side
+    along = arc % (4.0 * side)
+    if along < half:
+        return np.array([along, 0.0])
+    if along < half + side:
+        return np.array([half, along - half])
+    if along < half + 2.0 * side:
+        return np.array([half - (along - half - side), side])
+    if along < half + 3.0 * side:
+        return np.array([-half, side - (along - half - 2.0 * side)])
+    return np.array([-half + (along - half - 3.0 * side), 0.0])
 
 
 def _parse_csv(text: str, source: str) -> tuple[list[list[float]], list[int]]:

@@ -10,10 +10,16 @@ import numpy as np
 import pytest
 
 from kutta.errors import ParameterError
-from kutta.tracking import Path
+from kutta.tracking import LEMNISCATE_PERIMETER, Path
 
 #: Exact arithmetic up to rounding of a few operations on numbers of order 100 [BL].
 ROUNDING = 1e-9
+
+
+def signed_area(path: Path) -> float:
+    """Shoelace area [BL^2] of a closed path: > 0 counter-clockwise."""
+    x, y = path.points.T
+    return float(0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
 
 
 def circle_sagitta(radius: float, path: Path) -> float:
@@ -106,6 +112,148 @@ def test_points_are_a_read_only_copy() -> None:
 def test_bad_points_are_refused(points: list[list[float]], pattern: str) -> None:
     with pytest.raises(ParameterError, match=pattern):
         Path(np.array(points))
+
+
+# ---------------------------------------------------------------- the square
+
+
+def test_square_closes_after_one_lap_with_its_corners_as_points() -> None:
+    path = Path.square(side=60.0, start=(0.0, 0.0), heading=0.0, laps=1.0, spacing=0.5)
+    np.testing.assert_allclose(path.points[-1], path.points[0], atol=ROUNDING)
+    assert path.length == pytest.approx(240.0, abs=ROUNDING)
+    for corner in ([30.0, 0.0], [30.0, 60.0], [-30.0, 60.0], [-30.0, 0.0]):
+        assert np.min(np.hypot(*(path.points - corner).T)) < ROUNDING
+    assert np.max(np.diff(path.arc_length())) <= 0.5 + ROUNDING
+    assert signed_area(path) == pytest.approx(60.0**2, abs=1e-6)
+
+
+@pytest.mark.parametrize("laps", [0.3, 1.25, 2.0, 3.7])
+def test_square_length_is_four_sides_per_lap(laps: float) -> None:
+    path = Path.square(side=7.0, start=(1.0, -2.0), heading=0.4, laps=laps, spacing=0.3)
+    assert path.length == pytest.approx(4.0 * 7.0 * laps, abs=ROUNDING)
+
+
+def test_square_heading_start_and_direction_move_the_whole_square() -> None:
+    base = Path.square(side=10.0, laps=1.25, spacing=1.0)
+    moved = Path.square(10.0, start=(5.0, -1.0), heading=math.pi / 2, laps=1.25, spacing=1.0)
+    expected = np.column_stack((5.0 - base.points[:, 1], -1.0 + base.points[:, 0]))
+    np.testing.assert_allclose(moved.points, expected, atol=ROUNDING)
+    mirrored = Path.square(side=10.0, laps=1.25, spacing=1.0, counter_clockwise=False)
+    np.testing.assert_allclose(mirrored.points, base.points * [1.0, -1.0], atol=ROUNDING)
+    # 1.25 laps from the middle of the bottom side end in the middle of the right side.
+    np.testing.assert_allclose(base.points[-1], [5.0, 5.0], atol=ROUNDING)
+
+
+def test_cross_track_distance_to_a_square_is_exact() -> None:
+    side = 60.0
+    path = Path.square(side=side, laps=1.0, spacing=0.5)  # the square [-30, 30] x [0, 60]
+    rng = np.random.default_rng(11)
+    query = rng.uniform([-60.0, -30.0], [60.0, 90.0], size=(2000, 2))
+    x, y = query.T
+    outside_x = np.maximum.reduce([-30.0 - x, np.zeros_like(x), x - 30.0])
+    outside_y = np.maximum.reduce([0.0 - y, np.zeros_like(y), y - side])
+    inside = (outside_x == 0.0) & (outside_y == 0.0)
+    to_edge = np.minimum.reduce([x + 30.0, 30.0 - x, y, side - y])
+    expected = np.where(inside, to_edge, np.hypot(outside_x, outside_y))
+    np.testing.assert_allclose(path.cross_track_distance(query), expected, atol=ROUNDING)
+
+
+# ---------------------------------------------------------------- the figure-eight
+
+
+def lemniscate(half_width: float, t: np.ndarray) -> np.ndarray:
+    """(K, 2) points of the lemniscate about its crossing, lobes along x [BL]."""
+    scale = half_width / (1.0 + np.sin(t) ** 2)
+    return np.column_stack((scale * np.cos(t), scale * np.sin(t) * np.cos(t)))
+
+
+def test_figure_eight_closes_and_its_length_is_the_lemniscates() -> None:
+    half_width, spacing = 60.0, 0.5
+    path = Path.figure_eight(half_width=half_width, spacing=spacing)
+    np.testing.assert_allclose(path.points[-1], path.points[0], atol=ROUNDING)
+    exact = LEMNISCATE_PERIMETER * half_width
+    two_varpi = 5.244115108584239  # twice the lemniscate constant, 2.622057554292119...
+    assert pytest.approx(two_varpi, abs=1e-12) == LEMNISCATE_PERIMETER
+    # Chords of an arc of length h and curvature <= kappa are shorter than it by at most
+    # kappa^2 h^3 / 24: the polyline is shorter than the curve by at most L kappa^2 h^2 / 24.
+    chord = float(np.max(np.diff(path.arc_length())))
+    kappa = 3.0 / half_width  # the tips' curvature, the largest
+    shortfall = exact * kappa**2 * chord**2 / 24.0
+    assert chord <= spacing
+    assert exact - shortfall - ROUNDING <= path.length <= exact
+
+
+def test_figure_eight_stands_on_its_start_and_crosses_itself_at_right_angles() -> None:
+    path = Path.figure_eight(half_width=20.0, spacing=0.25)
+    # Heading 0, counter-clockwise: the crossing is 20 BL left of the start, the far tip 40.
+    for point in ([0.0, 0.0], [0.0, 20.0], [0.0, 40.0]):
+        assert np.min(np.hypot(*(path.points - point).T)) < ROUNDING
+    assert path.points[1, 1] > 0.0  # the first turn is to the left
+    crossing = np.flatnonzero(np.hypot(*(path.points - [0.0, 20.0]).T) < ROUNDING)
+    assert crossing.size == 2  # passed twice
+    first, second = (path.points[i + 1] - path.points[i - 1] for i in crossing)
+    assert float(np.dot(first, second)) == pytest.approx(0.0, abs=1e-3 * 0.25**2)
+    clockwise = Path.figure_eight(half_width=20.0, spacing=0.25, counter_clockwise=False)
+    np.testing.assert_allclose(clockwise.points, path.points * [1.0, -1.0], atol=ROUNDING)
+
+
+def test_cross_track_distance_to_a_figure_eight() -> None:
+    half_width = 30.0
+    path = Path.figure_eight(half_width=half_width, heading=0.5 * math.pi, spacing=0.2)
+    # Heading pi/2, counter-clockwise: the lobes lie along x, the start (0, 0) is the right
+    # tip and the crossing is at (-30, 0).
+    crossing = np.array([-half_width, 0.0])
+    chord = float(np.max(np.diff(path.arc_length())))
+    sagitta = (3.0 / half_width) * chord**2 / 8.0  # the gap between a chord and its arc
+    # Outward from either tip along the axis: exactly the distance to the tip (a vertex).
+    offsets = np.array([0.5, 3.0, 17.0])
+    beyond = np.concatenate(
+        (
+            np.column_stack((half_width + offsets, np.zeros(3))),
+            np.column_stack((-half_width - offsets, np.zeros(3))),
+        )
+    )
+    np.testing.assert_allclose(
+        path.cross_track_distance(beyond + crossing), np.tile(offsets, 2), atol=ROUNDING
+    )
+    assert path.cross_track_distance(crossing[None, :])[0] < ROUNDING
+    # Points of the curve itself lie within the sagitta of the polyline.
+    on_curve = lemniscate(half_width, np.linspace(0.0, 2.0 * math.pi, 357)) + crossing
+    assert np.max(path.cross_track_distance(on_curve)) <= sagitta + ROUNDING
+    # Above the top of a lobe (y is largest where sin^2 t = 1/3), along the vertical normal:
+    # the distance is the height above it, to within the sagitta.
+    top_t = math.asin(math.sqrt(1.0 / 3.0))
+    top = lemniscate(half_width, np.array([top_t]))[0]
+    above = np.array([top + np.array([0.0, h]) for h in (0.5, 2.0, 6.0)]) + crossing
+    np.testing.assert_allclose(
+        path.cross_track_distance(above), [0.5, 2.0, 6.0], atol=sagitta + ROUNDING
+    )
+
+
+@pytest.mark.parametrize(
+    ("build", "field"),
+    [
+        (lambda: Path.square(side=0.0), "side"),
+        (lambda: Path.square(laps=-1.0), "laps"),
+        (lambda: Path.square(heading=math.nan), "heading"),
+        (lambda: Path.square(start=(1.0, 2.0, 3.0)), "start"),
+        (lambda: Path.square(spacing=0.0), "spacing"),
+        (lambda: Path.square(counter_clockwise=1), "counter_clockwise"),  # type: ignore[arg-type]
+        (lambda: Path.square(side=1e-3, laps=1e7), "laps"),
+        (lambda: Path.figure_eight(half_width=-2.0), "half_width"),
+        (lambda: Path.figure_eight(laps=0.0), "laps"),
+        (lambda: Path.figure_eight(heading=math.inf), "heading"),
+        (lambda: Path.figure_eight(start=(math.nan, 0.0)), "start"),
+        (lambda: Path.figure_eight(spacing=-0.5), "spacing"),
+        (lambda: Path.figure_eight(counter_clockwise=None), "counter_clockwise"),  # type: ignore[arg-type]
+        (lambda: Path.figure_eight(half_width=1e6, spacing=1e-3), "laps"),
+    ],
+)
+def test_bad_square_and_figure_eight_arguments_are_refused_by_name(
+    build: Callable[[], Path], field: str
+) -> None:
+    with pytest.raises(ParameterError, match=field):
+        build()
 
 
 @pytest.mark.parametrize(
