@@ -13,12 +13,19 @@ from typer.testing import CliRunner
 from kutta.agents.checkpoint import Checkpoint, save_checkpoint
 from kutta.agents.networks import Actor
 from kutta.cli import app
-from kutta.experiments.track_checkpoint import TRAJECTORY_COLUMNS
+from kutta.experiments.track_checkpoint import IDEAL_COLUMNS, TRAJECTORY_COLUMNS
 
 runner = CliRunner()
 #: 20 s of tracking at dt 0.1 on the sleigh: 200 steps, well under a second each.
 SHORT = ["--backend", "sleigh", "--max-seconds", "20", "--speeds", "0:1.0,10:1.5"]
-WRITTEN = {"trajectory.npz", "trajectory.csv", "path.csv", "tracking.png", "metrics.json"}
+WRITTEN = {
+    "trajectory.npz",
+    "trajectory.csv",
+    "path.csv",
+    "tracking.png",
+    "metrics.json",
+    "metrics.csv",
+}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +44,7 @@ def _csv_path(directory: Path) -> Path:
     return file
 
 
-@pytest.mark.parametrize("name", ["line", "sinusoid", "circle", "csv"])
+@pytest.mark.parametrize("name", ["line", "sinusoid", "circle", "square", "figure-eight", "csv"])
 def test_track_writes_trajectory_figure_and_metrics(
     checkpoint: Path, tmp_path: Path, name: str
 ) -> None:
@@ -54,8 +61,20 @@ def test_track_writes_trajectory_figure_and_metrics(
     metrics = report["metrics"]
     assert metrics["duration"] == pytest.approx(20.0)
     assert 0.0 <= metrics["fraction_completed"] < 0.5  # an untrained actor barely moves
+    assert metrics["sight_horizon"] == 10.0
+    assert metrics["progress_window"] == 10.0
     with np.load(out / "trajectory.npz", allow_pickle=False) as data:
-        assert set(TRAJECTORY_COLUMNS) | {"reference_path"} == set(data.files)
+        ideal = {f"ideal_{column}" for column in IDEAL_COLUMNS}
+        assert set(TRAJECTORY_COLUMNS) | {"reference_path"} | ideal == set(data.files)
+        # The ideal pursuer runs at the schedule's speeds: it is far ahead of the untrained
+        # actor, and its cross-track distance is the floor reported beside the actor's.
+        assert metrics["ideal_mean_cross_track"] == pytest.approx(
+            float(np.mean(data["ideal_cross_track"]))
+        )
+        assert metrics["ideal_fraction_completed"] > metrics["fraction_completed"]
+        assert metrics["mean_progress_speed"] == pytest.approx(
+            float(np.mean(data["progress_speed"]))
+        )
         assert data["t"].shape == (200,)
         started = data["t"] - 0.1  # row k holds the reference in force during step k
         np.testing.assert_allclose(data["u_reference"][started < 10.0 - 1e-9], 1.0)
@@ -69,6 +88,10 @@ def test_track_writes_trajectory_figure_and_metrics(
     assert rows[0] == ",".join(TRAJECTORY_COLUMNS)
     assert len(rows) == 201
     assert (out / "tracking.png").stat().st_size > 10_000
+    header, values = (out / "metrics.csv").read_text().splitlines()
+    assert header.split(",")[0] == "path"
+    assert sorted(header.split(",")[1:]) == sorted(metrics)
+    assert float(values.split(",")[header.split(",").index("sight_horizon")]) == 10.0
 
 
 def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
@@ -76,7 +99,28 @@ def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
         app, ["track", str(checkpoint), "--out", str(tmp_path / "o"), *SHORT, "--max-seconds", "2"]
     )
     assert result.exit_code == 0, result.output
-    assert result.stdout.startswith("line on sleigh: mean cross-track")
+    assert result.stdout.startswith("line on sleigh (d = 10 BL): mean cross-track")
+    assert "ideal pursuer 0.00" in result.stdout  # the floor on a straight line
+    assert "along the path" in result.stdout
+
+
+#: A sight horizon and a progress window other than the defaults.
+CHANGED = ["--sight-horizon", "6", "--progress-window", "4", "--json"]
+
+
+def test_the_sight_horizon_and_progress_window_are_reported(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "o"
+    result = runner.invoke(
+        app,
+        ["track", str(checkpoint), "--path", "square", "--out", str(out), *SHORT, *CHANGED],
+    )
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["metrics"]["sight_horizon"] == 6.0
+    assert report["metrics"]["progress_window"] == 4.0
+    assert report["progress_window"] == 4.0
 
 
 @pytest.mark.parametrize(
@@ -89,6 +133,9 @@ def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
         (["--path", "BAD_CSV"], "line 3, column 2 \\(y\\) is 'abc', not a number"),
         (["--backend", "fluid"], "--backend must be one of swimmer, sleigh"),
         (["--sight-horizon", "0"], "--sight-horizon must be > 0"),
+        (["--progress-window", "0"], "--progress-window must be > 0"),
+        (["--progress-window", "0.1"], "--progress-window must be at least two control"),
+        (["--path", "octagon"], "allowed: line, sinusoid, circle, square, figure-eight"),
         (["--checkpoint-missing"], "does not exist"),
     ],
 )

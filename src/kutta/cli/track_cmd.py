@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -11,8 +11,12 @@ from kutta import checks
 from kutta.cli.app import CheckpointArgument, app, print_json, reports_errors
 
 _PATH_HELP = (
-    "line, sinusoid, circle (sized like the paper's Fig. 9; docs/tracking.md) or a "
-    "CSV file of x,y points in BL."
+    "line, sinusoid, circle (sized like the paper's Fig. 9), square, figure-eight (beyond "
+    "the paper; docs/tracking.md) or a CSV file of x,y points in BL."
+)
+_WINDOW_HELP = (
+    "Window in seconds over which the speed along the path (progress speed) is measured; "
+    "at least two control steps."
 )
 _SPEEDS_HELP = (
     "Piecewise-constant reference speed TIME:SPEED,... in seconds and BL/s, e.g. "
@@ -42,6 +46,7 @@ def track(
         typer.Option(help="Sleigh preset or .toml file [default: the policy's training one]."),
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
+    progress_window: Annotated[float, typer.Option(help=_WINDOW_HELP)] = 10.0,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print metrics.json on stdout.")
     ] = False,
@@ -49,23 +54,37 @@ def track(
     """Track a path: pure pursuit sets theta_target, the policy swims it at the set speeds.
 
     Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
-    panels) and metrics.json (cross-track distance [BL], speed error, path completed).
+    panels) and metrics.json / metrics.csv: cross-track distance [BL] beside that of an
+    ideal pursuer (a point at the reference speed turning instantly to pure pursuit's
+    heading: the floor pure pursuit's geometry sets), the body-frame speed error and the
+    progress-speed error (speed along the path) [BL/s], path completed, and d.
     """
     from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
     checks.output_directory("--out", out)
-    settings = TrackingSettings(backend, sight_horizon, max_seconds, sleigh_params, seed)
+    settings = TrackingSettings(
+        backend, sight_horizon, max_seconds, sleigh_params, seed, progress_window=progress_window
+    )
     report = track_to_directory(checkpoint, path, out, speeds, settings)
     typer.echo(f"kutta: tracking on {describe_line(report['environment'])}", err=True)
     if json_output:
         print_json(report)
         return
+    typer.echo(summary_line(report, out))
+
+
+def summary_line(report: dict[str, Any], out: Path) -> str:
+    """The one-line summary ``kutta track`` prints without ``--json``."""
     metrics = report["metrics"]
-    typer.echo(
-        f"{report['path']} on {report['backend']}: mean cross-track "
-        f"{metrics['mean_cross_track']:.2f} BL (max {metrics['max_cross_track']:.2f}), "
-        f"mean |u - u_ref| {metrics['mean_speed_error']:.3f} BL/s, "
+    return (
+        f"{report['path']} on {report['backend']} (d = {metrics['sight_horizon']:g} BL): "
+        f"mean cross-track {metrics['mean_cross_track']:.2f} BL (max "
+        f"{metrics['max_cross_track']:.2f}; ideal pursuer {metrics['ideal_mean_cross_track']:.2f}"
+        f", max {metrics['ideal_max_cross_track']:.2f}), mean |u - u_ref| "
+        f"{metrics['mean_speed_error']:.3f} BL/s, along the path "
+        f"{metrics['mean_progress_speed_error']:.3f} BL/s "
+        f"({metrics['progress_window']:g} s window), "
         f"{100 * metrics['fraction_completed']:.0f} % of the path in "
         f"{metrics['duration']:.1f} s; written to {out}"
     )

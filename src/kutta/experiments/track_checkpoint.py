@@ -7,9 +7,11 @@ reference path, the Fig. 9 panels and ``metrics.json``; :func:`track_to_director
 from the command line's arguments (what ``kutta track`` and ``kutta reproduce`` call).
 
 The built-in paths are sized like the paper's Fig. 9 (its axes are not printed: kutta's
-choice, ``docs/tracking.md``). Each starts at the origin heading along +x, and each has
-a default piecewise-constant speed schedule that changes midway (the paper's "either
-increase or decrease midway during the simulation time").
+choice, ``docs/tracking.md``): the paper's line, sinusoid and circle (:data:`BUILTIN_PATHS`,
+what ``kutta reproduce`` tracks) and, beyond the paper, a square and a figure-eight
+(:data:`EXTRA_PATHS`). Each starts at the origin heading along +x, and each has a default
+piecewise-constant speed schedule that changes midway (the paper's "either increase or
+decrease midway during the simulation time").
 """
 
 from __future__ import annotations
@@ -31,10 +33,15 @@ from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import validate_target_speed
 from kutta.errors import ParameterError
 from kutta.experiments.policy_environment import ChosenEnvironment, choose_environment
-from kutta.experiments.tracking_run import SpeedSchedule, TrackingResult, track
+from kutta.experiments.tracking_run import (
+    SpeedSchedule,
+    TrackingResult,
+    track,
+    validate_progress_window,
+)
 from kutta.fileio import save_npz, write_json, write_text
 from kutta.policy import Policy
-from kutta.tracking import DEFAULT_SIGHT_HORIZON, Path
+from kutta.tracking import DEFAULT_SIGHT_HORIZON, PROGRESS_SPEED_WINDOW, Path
 
 #: Backends ``kutta track`` runs on.
 TRACKING_BACKENDS = ("swimmer", "sleigh")
@@ -58,6 +65,8 @@ class TrackingSettings:
             training parameters (on the sleigh it was trained on), else the low-speed preset.
         seed: seed of the environment's reset.
         swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
+        progress_window: window of the progress speed [s], > 0 (and at least two control
+            steps: checked by the run, which knows dt).
     """
 
     backend: str | None = None
@@ -66,20 +75,25 @@ class TrackingSettings:
     sleigh_params: str | None = None
     seed: int = 0
     swimmer_options: Mapping[str, Any] = field(default_factory=dict)
+    progress_window: float = PROGRESS_SPEED_WINDOW
 
     def __post_init__(self) -> None:
         object.__setattr__(
             self, "sight_horizon", checks.positive("--sight-horizon", self.sight_horizon)
         )
         object.__setattr__(self, "max_seconds", checks.positive("--max-seconds", self.max_seconds))
+        object.__setattr__(
+            self, "progress_window", checks.positive("--progress-window", self.progress_window)
+        )
         if self.backend is not None and self.backend not in TRACKING_BACKENDS:
             raise ParameterError(
                 f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {self.backend!r}"
             )
 
 
-#: The built-in paths [BL]: a 300 BL line; a sinusoid of amplitude 10 BL and wavelength
-#: 100 BL over 300 BL; a circle of radius 30 BL, 1.5 laps (283 BL), counter-clockwise.
+#: The paper's Fig. 9 paths [BL] (what ``kutta reproduce`` tracks): a 300 BL line; a
+#: sinusoid of amplitude 10 BL and wavelength 100 BL over 300 BL; a circle of radius 30 BL,
+#: 1.5 laps (283 BL), counter-clockwise.
 BUILTIN_PATHS: dict[str, Callable[[], Path]] = {
     "line": lambda: Path.line(length=300.0),
     "sinusoid": lambda: Path.sinusoid(amplitude=10.0, wavelength=100.0, length=300.0),
@@ -87,10 +101,28 @@ BUILTIN_PATHS: dict[str, Callable[[], Path]] = {
         radius=30.0, center=(0.0, 30.0), start_angle=-math.pi / 2, turns=1.5
     ),
 }
-#: Default speed schedules of the built-in paths (and of CSV paths: the line's) [s:BL/s].
-DEFAULT_SPEEDS = {"line": "0:1.0,100:1.5", "sinusoid": "0:1.5,100:1.0", "circle": "0:1.0,100:1.5"}
+#: Built-in paths beyond the paper [BL]: a square of side 60 BL (the circle's diameter),
+#: 1.25 laps (300 BL) counter-clockwise from the middle of its bottom side; a figure-eight
+#: (lemniscate of Bernoulli) of half-width 60 BL, one lap (315 BL) from the tip of its lower
+#: lobe, that lobe counter-clockwise.
+EXTRA_PATHS: dict[str, Callable[[], Path]] = {
+    "square": lambda: Path.square(side=60.0, laps=1.25),
+    "figure-eight": lambda: Path.figure_eight(half_width=60.0),
+}
+#: Every path ``kutta track --path`` knows by name.
+TRACKING_PATHS: dict[str, Callable[[], Path]] = {**BUILTIN_PATHS, **EXTRA_PATHS}
+#: Default speed schedules of the named paths (and of CSV paths: the line's) [s:BL/s].
+DEFAULT_SPEEDS = {
+    "line": "0:1.0,100:1.5",
+    "sinusoid": "0:1.5,100:1.0",
+    "circle": "0:1.0,100:1.5",
+    "square": "0:1.0,100:1.5",
+    "figure-eight": "0:1.5,100:1.0",
+}
 
-#: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, rad, BL).
+#: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, rad, BL,
+#: BL, BL/s, BL/s): the last three are the closest arc length, the progress speed and u_ref
+#: averaged over the same window (:func:`kutta.tracking.progress_speed`).
 TRAJECTORY_COLUMNS = (
     "t",
     "x",
@@ -103,18 +135,25 @@ TRAJECTORY_COLUMNS = (
     "u_reference",
     "theta_target",
     "cross_track",
+    "progress",
+    "progress_speed",
+    "progress_reference",
 )
+#: Columns of the ideal pursuer in ``trajectory.npz``, each saved as ``ideal_<column>``
+#: (units: s, BL, BL, rad, BL/s, BL).
+IDEAL_COLUMNS = ("t", "x", "y", "theta_target", "u_reference", "cross_track")
 
 
 def resolve_path(name: str) -> tuple[str, Path]:
-    """``(label, path)`` of a built-in path name or a CSV file of points ``x,y`` [BL]."""
-    if name in BUILTIN_PATHS:
-        return name, BUILTIN_PATHS[name]()
+    """``(label, path)`` of a named path (:data:`TRACKING_PATHS`) or a CSV file of points
+    ``x,y`` [BL]."""
+    if name in TRACKING_PATHS:
+        return name, TRACKING_PATHS[name]()
     file = FilePath(name)
     if file.suffix.lower() != ".csv" and not file.is_file():
         raise ParameterError(
             f"--path {name!r} is neither a built-in path nor a file; allowed: "
-            f"{', '.join(BUILTIN_PATHS)} or a .csv file of x,y points"
+            f"{', '.join(TRACKING_PATHS)} or a .csv file of x,y points"
         )
     return file.stem, Path.from_csv(file)
 
@@ -205,10 +244,15 @@ def track_checkpoint(
         validate_target_speed(speed)
     settings = settings if settings is not None else TrackingSettings()
     loaded, chosen = tracking_environment(checkpoint, settings)
+    validate_progress_window(settings.progress_window, chosen.spec.task.dt, "--progress-window")
     env = SwimmingEnv(chosen.spec.make_backend(1), chosen.spec.task)
     policy = ActorPolicy(loaded)
-    horizon, seconds = settings.sight_horizon, settings.max_seconds
-    result = track(env, policy, path, schedule, horizon, seconds, settings.seed)
+    horizon, seconds, window = (
+        settings.sight_horizon,
+        settings.max_seconds,
+        settings.progress_window,
+    )
+    result = track(env, policy, path, schedule, horizon, seconds, settings.seed, window)
     env.close()
     raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
     return dataclasses.replace(result, raw_action=raw, torque_limit=env.config.torque_limit)
@@ -223,18 +267,67 @@ def write_tracking(
 ) -> dict[str, Any]:
     """Write a tracking run into ``out``; return what ``metrics.json`` holds.
 
-    Files: ``trajectory.npz`` and ``trajectory.csv`` (:data:`TRAJECTORY_COLUMNS`),
-    ``path.csv`` (the reference; also ``reference_path`` in the npz), ``tracking.png``
-    (Fig. 9 panels), ``metrics.json`` (:meth:`TrackingResult.metrics` plus ``details``:
-    backend, schedule, ...).
+    Files: ``trajectory.npz`` and ``trajectory.csv`` (:data:`TRAJECTORY_COLUMNS`; the npz
+    adds ``reference_path`` and the ideal pursuer's :data:`IDEAL_COLUMNS` as
+    ``ideal_<column>``), ``path.csv`` (the reference), ``tracking.png`` (Fig. 9 panels, the
+    ideal pursuer and the progress speed dotted, d in the title), ``metrics.json``
+    (:meth:`TrackingResult.metrics` plus ``details``: backend, schedule, ...) and
+    ``metrics.csv`` (the path's name and the metrics, one header line and one row).
     """
     from kutta.plotting.common import save_png
     from kutta.plotting.tracking import TrackingCase, TrackingTrace, tracking_figure
 
     directory = FilePath(out)
     directory.mkdir(parents=True, exist_ok=True)
-    raw = result.raw_action if result.raw_action is not None else np.full(result.t.size, np.nan)
-    columns = np.column_stack(
+    columns = _trajectory_columns(result)
+    ideal = {}
+    if result.ideal is not None:
+        flown = result.ideal
+        values = (flown.t, *flown.position.T, flown.heading, flown.u_reference, flown.cross_track)
+        ideal = {f"ideal_{k}": v for k, v in zip(IDEAL_COLUMNS, values, strict=True)}
+    save_npz(
+        directory / "trajectory.npz",
+        reference_path=path.points,
+        **{name: columns[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)},
+        **ideal,
+    )
+    write_text(directory / "trajectory.csv", _csv_text(TRAJECTORY_COLUMNS, columns))
+    path.to_csv(directory / "path.csv")
+    trace = TrackingTrace(
+        str((details or {}).get("backend", "policy")),
+        result.t,
+        result.position,
+        result.u,
+        result.u_reference,
+        result.torque,
+        result.raw_action,
+        result.torque_limit,
+        columns[:, TRAJECTORY_COLUMNS.index("progress_speed")]
+        if result.progress is not None
+        else None,
+    )
+    case = TrackingCase(
+        name,
+        path.points,
+        [trace],
+        result.sight_horizon,
+        result.ideal.position if result.ideal is not None else None,
+    )
+    save_png(tracking_figure([case]), directory / "tracking.png")
+    metrics = result.metrics()
+    report = {"path": name, "path_length": path.length, **dict(details or {}), "metrics": metrics}
+    write_json(directory / "metrics.json", report)
+    row = np.array([[float(v) for v in metrics.values()]])
+    write_text(directory / "metrics.csv", _csv_text(("path", *metrics), row, prefix=name))
+    return report
+
+
+def _trajectory_columns(result: TrackingResult) -> np.ndarray:
+    """(T, len(TRAJECTORY_COLUMNS)) float64: the run's rows (NaN where not recorded)."""
+    missing = np.full(result.t.size, np.nan)
+    raw = result.raw_action if result.raw_action is not None else missing
+    speed = result.progress_speed()
+    return np.column_stack(
         (
             result.t,
             result.position,
@@ -246,38 +339,19 @@ def write_tracking(
             result.u_reference,
             result.theta_target,
             result.cross_track,
+            result.progress if result.progress is not None else missing,
+            speed.speed if speed is not None else missing,
+            speed.reference if speed is not None else missing,
         )
     )
-    save_npz(
-        directory / "trajectory.npz",
-        reference_path=path.points,
-        **{name: columns[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)},
-    )
-    lines = [",".join(TRAJECTORY_COLUMNS)] + [
-        ",".join(repr(float(v)) for v in row) for row in columns
-    ]
-    write_text(directory / "trajectory.csv", "\n".join(lines) + "\n")
-    path.to_csv(directory / "path.csv")
-    trace = TrackingTrace(
-        str((details or {}).get("backend", "policy")),
-        result.t,
-        result.position,
-        result.u,
-        result.u_reference,
-        result.torque,
-        result.raw_action,
-        result.torque_limit,
-    )
-    figure = tracking_figure([TrackingCase(name, path.points, [trace])])
-    save_png(figure, directory / "tracking.png")
-    report = {
-        "path": name,
-        "path_length": path.length,
-        **dict(details or {}),
-        "metrics": result.metrics(),
-    }
-    write_json(directory / "metrics.json", report)
-    return report
+
+
+def _csv_text(header: tuple[str, ...], rows: np.ndarray, prefix: str | None = None) -> str:
+    """CSV of a header and (K, C) rows written with ``repr`` (exact round trip); ``prefix``
+    is a first text cell of every row."""
+    lead = f"{prefix}," if prefix is not None else ""
+    lines = [",".join(header)] + [lead + ",".join(repr(float(v)) for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
 
 
 def track_to_directory(
@@ -289,7 +363,7 @@ def track_to_directory(
 ) -> dict[str, Any]:
     """``kutta track`` as a function: validate everything, track, then write into ``out``.
 
-    ``path_name`` is a built-in path (:data:`BUILTIN_PATHS`) or a CSV file; ``speeds``
+    ``path_name`` is a named path (:data:`TRACKING_PATHS`) or a CSV file; ``speeds``
     defaults to the path's :data:`DEFAULT_SPEEDS`. Bad input raises
     :class:`~kutta.errors.ParameterError` before anything is written. Returns the
     content of ``metrics.json``.
@@ -307,6 +381,7 @@ def track_to_directory(
         "environment": chosen.describe(),
         "speeds": spec,
         "sight_horizon": settings.sight_horizon,
+        "progress_window": settings.progress_window,
         "max_seconds": settings.max_seconds,
         "seed": settings.seed,
         **({"sleigh_params": settings.sleigh_params} if settings.sleigh_params else {}),

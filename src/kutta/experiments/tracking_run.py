@@ -3,6 +3,10 @@
 At every control step the pursuer (sight horizon d) sets the target heading from the
 body's position, the piecewise-constant schedule sets the target speed, and the policy
 maps the observation ``(u, omega, theta_e, u_t)`` to an action (paper, Fig. 9).
+
+Beside the body's own errors a run reports the pursuit-geometry floor (the ideal pursuer of
+:mod:`kutta.tracking.ideal` on the same path, schedule, d and dt) and the speed as progress
+along the path (:mod:`kutta.tracking.progress`), beside the body-frame speed error.
 """
 
 from __future__ import annotations
@@ -16,7 +20,17 @@ import numpy as np
 from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.errors import ParameterError
-from kutta.tracking import Path, PurePursuit
+from kutta.tracking import (
+    PROGRESS_SPEED_WINDOW,
+    PROGRESS_WINDOW,
+    IdealPursuit,
+    Path,
+    ProgressSpeed,
+    PurePursuit,
+    ideal_pursuit,
+    progress_along,
+    progress_speed,
+)
 
 #: A policy: (4,) float32 observation -> (1,) action in [-1, 1].
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -77,7 +91,10 @@ class TrackingResult:
         length reached; raw_action: (T,) the actor's raw output ``a`` of step k before the
         attenuation ``tau_m tanh(a / tau_m)`` (what the paper's Fig. 9 plots), or None
         when the policy is not an actor; torque_limit: ``tau_m`` of the environment, or
-        None when not recorded.
+        None when not recorded; sight_horizon: pure pursuit's d [BL] (None: not recorded);
+        progress: (T,) the body's closest arc length [BL], or None; progress_window: the
+        progress speed's window [s]; ideal: the ideal pursuer's run on the same path,
+        schedule, d and dt (the pursuit-geometry floor), or None.
     """
 
     t: np.ndarray
@@ -92,11 +109,31 @@ class TrackingResult:
     completed: float
     raw_action: np.ndarray | None = None
     torque_limit: float | None = None
+    sight_horizon: float | None = None
+    progress: np.ndarray | None = None
+    progress_window: float = PROGRESS_SPEED_WINDOW
+    ideal: IdealPursuit | None = None
+
+    def progress_speed(self) -> ProgressSpeed | None:
+        """The progress speed and the window-averaged u_ref (None without ``progress``)."""
+        if self.progress is None:
+            return None
+        return progress_speed(self.t, self.progress, self.u_reference, self.progress_window)
 
     def metrics(self) -> dict[str, float]:
-        """Mean and maximum cross-track distance [BL], mean |u - u_ref| and mean u - u_ref
-        [BL/s] (``mean_speed_bias``: > 0 overshoots), path completed, duration [s]."""
-        return {
+        """The run's numbers (floats), by key:
+
+        * ``mean_cross_track``, ``max_cross_track`` [BL]; ``mean_speed_error`` = mean
+          abs(u - u_ref) and ``mean_speed_bias`` = mean (u - u_ref) [BL/s] (> 0 overshoots),
+          u the body-frame speed; ``fraction_completed``; ``duration`` [s];
+        * ``sight_horizon`` d [BL] when recorded;
+        * with ``progress``: ``mean_progress_speed``, ``mean_progress_speed_error``,
+          ``mean_progress_speed_bias`` [BL/s] and ``progress_window`` [s]
+          (:class:`~kutta.tracking.ProgressSpeed`);
+        * with ``ideal``: ``ideal_mean_cross_track``, ``ideal_max_cross_track`` [BL] and
+          ``ideal_fraction_completed``, the pursuit-geometry floor.
+        """
+        metrics = {
             "mean_cross_track": float(np.mean(self.cross_track)),
             "max_cross_track": float(np.max(self.cross_track)),
             "mean_speed_error": float(np.mean(np.abs(self.u - self.u_reference))),
@@ -104,6 +141,14 @@ class TrackingResult:
             "fraction_completed": self.completed,
             "duration": float(self.t[-1]),
         }
+        if self.sight_horizon is not None:
+            metrics["sight_horizon"] = self.sight_horizon
+        speed = self.progress_speed()
+        if speed is not None:
+            metrics.update(speed.metrics())
+        if self.ideal is not None:
+            metrics.update(self.ideal.metrics())
+        return metrics
 
 
 def track(
@@ -114,13 +159,17 @@ def track(
     sight_horizon: float,
     max_seconds: float,
     seed: int = 0,
+    progress_window: float = PROGRESS_SPEED_WINDOW,
 ) -> TrackingResult:
     """Track ``path`` with ``policy`` in ``env`` until the path ends or ``max_seconds``.
 
     The body starts at rest on the path's first point, heading along its first segment.
-    ``env`` must allow episodes of at least ``max_seconds`` (``episode_seconds``).
+    ``env`` must allow episodes of at least ``max_seconds`` (``episode_seconds``). The
+    result holds the body's progress (speed measured over ``progress_window`` [s], at least
+    two control steps) and the ideal pursuer's run on the same path, schedule, d and dt.
     """
     max_seconds = checks.positive("max_seconds", max_seconds)
+    window = validate_progress_window(progress_window, env.config.dt)
     if env.config.episode_seconds + 1e-9 < max_seconds:
         raise ParameterError(
             f"the environment's episodes ({env.config.episode_seconds} s) are shorter than "
@@ -162,6 +211,9 @@ def track(
             break
     data = np.array(rows)
     position = data[:, 1:3]
+    progress = progress_along(
+        path, position, np.array(indices), PROGRESS_WINDOW * pursuer.sight_horizon
+    )
     return TrackingResult(
         t=data[:, 0],
         position=position,
@@ -172,33 +224,22 @@ def track(
         u_reference=data[:, 7],
         theta_target=data[:, 8],
         cross_track=path.cross_track_distance(position),
-        completed=float(
-            np.max(_progress(path, position, np.array(indices), PROGRESS_WINDOW * sight_horizon))
-        )
-        / path.length,
+        completed=float(np.max(progress)) / path.length,
+        sight_horizon=pursuer.sight_horizon,
+        progress=progress,
+        progress_window=window,
+        ideal=ideal_pursuit(path, schedule.at, pursuer.sight_horizon, env.config.dt, max_seconds),
     )
 
 
-#: Window behind the pursuer's target, in sight horizons, where the body's progress is sought.
-PROGRESS_WINDOW = 5.0
-
-
-def _progress(path: Path, position: np.ndarray, indices: np.ndarray, window: float) -> np.ndarray:
-    """(T,) arc length [BL] of the body's closest path point, sought near the pursuer's target.
-
-    Each of the (T, 2) positions is projected onto the part of the path from ``window`` [BL]
-    behind its step's target point (index in ``indices``) up to that point, so a path that
-    meets or overlaps itself (a closed circle, 1.5 laps) does not count the start as the end.
-    """
-    arc = path.arc_length()
-    progress = np.empty(position.shape[0])
-    for index in np.unique(indices):
-        last = max(int(index), 1)
-        first = min(int(np.searchsorted(arc, arc[index] - window, side="left")), last - 1)
-        piece = Path(path.points[first : last + 1])
-        rows = indices == index
-        progress[rows] = arc[first] + piece.closest_arc_length(position[rows])
-    return progress
+def validate_progress_window(window: object, dt: float, name: str = "progress_window") -> float:
+    """The progress speed's window [s]: finite, > 0 and at least two control steps ``dt``."""
+    value = checks.positive(name, window)
+    if value < 2.0 * dt:
+        raise ParameterError(
+            f"{name} must be at least two control steps ({2.0 * dt:g} s), got {value!r}"
+        )
+    return value
 
 
 def _initial_heading(path: Path) -> float:

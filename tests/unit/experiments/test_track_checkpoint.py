@@ -14,6 +14,9 @@ from kutta.envs import SleighEnv
 from kutta.errors import ParameterError
 from kutta.experiments.track_checkpoint import (
     BUILTIN_PATHS,
+    DEFAULT_SPEEDS,
+    EXTRA_PATHS,
+    TRACKING_PATHS,
     TrackingSettings,
     load_actor,
     parse_speeds,
@@ -21,7 +24,7 @@ from kutta.experiments.track_checkpoint import (
     track_checkpoint,
 )
 from kutta.experiments.tracking_run import SpeedSchedule, track
-from kutta.tracking import Path
+from kutta.tracking import LEMNISCATE_PERIMETER, Path, ideal_pursuit
 
 #: A spinning sleigh's centre stays this close to its start [BL] (measured 3.3 in 20 s).
 NEAR_START = 5.0
@@ -33,13 +36,45 @@ def _spin(observation: np.ndarray) -> np.ndarray:
 
 
 def test_builtin_paths_start_at_the_origin_along_x() -> None:
-    lengths = {name: make().length for name, make in BUILTIN_PATHS.items()}
+    lengths = {name: make().length for name, make in TRACKING_PATHS.items()}
     assert lengths["line"] == pytest.approx(300.0)
     assert lengths["circle"] == pytest.approx(1.5 * 2 * math.pi * 30.0, rel=1e-3)  # chords
-    for name in BUILTIN_PATHS:
+    assert lengths["square"] == pytest.approx(1.25 * 4 * 60.0, abs=1e-9)
+    assert lengths["figure-eight"] == pytest.approx(LEMNISCATE_PERIMETER * 60.0, rel=1e-4)
+    for name in TRACKING_PATHS:
         _, path = resolve_path(name)
         np.testing.assert_allclose(path.points[0], [0.0, 0.0], atol=1e-12)
         assert path.points[1, 0] > 0.0
+        assert name in DEFAULT_SPEEDS
+    # The paper's three are what `kutta reproduce` tracks; the others are beyond it.
+    assert set(BUILTIN_PATHS) == {"line", "sinusoid", "circle"}
+    assert set(EXTRA_PATHS) == {"square", "figure-eight"}
+
+
+def test_the_square_floor_is_the_one_measured_in_the_issue() -> None:
+    """The issue that asked for the floor measured, independently, a point at the reference
+    speed turning instantly to pure pursuit's heading on the built-in square at d = 10:
+    about 1.22 BL mean and 4.87 BL max cross-track (default speeds, 200 s, dt 0.1)."""
+    _, square = resolve_path("square")
+    schedule = SpeedSchedule.parse(DEFAULT_SPEEDS["square"])
+    floor = ideal_pursuit(square, schedule.at, 10.0, 0.1, 200.0).metrics()
+    assert floor["ideal_mean_cross_track"] == pytest.approx(1.22, abs=0.005)  # 1.216
+    assert floor["ideal_max_cross_track"] == pytest.approx(4.87, abs=0.005)  # 4.871
+
+
+def test_a_bad_progress_window_is_refused_by_its_flag(tmp_path: FilePath) -> None:
+    with pytest.raises(ParameterError, match="--progress-window must be > 0"):
+        TrackingSettings(progress_window=0.0)
+    actor = Actor()
+    actor.initialise(np.random.default_rng(3))
+    save_checkpoint(tmp_path / "best", Checkpoint({"actor": actor.numpy_state()}, {}))
+    with pytest.raises(ParameterError, match="--progress-window must be at least two control"):
+        track_checkpoint(
+            tmp_path / "best",
+            Path.line(length=50.0),
+            SpeedSchedule.parse("0:1.0"),
+            TrackingSettings("sleigh", max_seconds=1.0, progress_window=0.1),
+        )
 
 
 def test_a_body_at_the_start_of_an_overlapping_circle_has_not_completed_it() -> None:

@@ -69,6 +69,40 @@ def test_sleigh_gait_tracks_a_line_and_reports_metrics() -> None:
     assert metrics["mean_speed_error"] == pytest.approx(np.mean(np.abs(result.u - 1.8)))
 
 
+def test_results_carry_d_progress_and_the_pursuit_floor() -> None:
+    result = _track_line(0.0)
+    metrics = result.metrics()
+    assert metrics["sight_horizon"] == 10.0
+    # On a straight line the ideal pursuer stays on it: the floor is zero.
+    assert metrics["ideal_mean_cross_track"] < 1e-9
+    # At 1.8 BL/s it sees the end of the 300 BL line (d = 10) once past 290 BL and stops
+    # after that step: within two steps (0.36 BL) past 290 BL.
+    assert result.ideal is not None
+    assert 290.0 < 1.8 * result.ideal.t[-1] <= 290.0 + 2 * 1.8 * 0.1 + 1e-9
+    reached = metrics["ideal_fraction_completed"] * 300.0
+    assert reached == pytest.approx(1.8 * result.ideal.t[-1], abs=1e-9)
+    speed = result.progress_speed()
+    assert speed is not None
+    assert speed.speed.shape == result.t.shape
+    assert metrics["mean_progress_speed"] == pytest.approx(float(np.mean(speed.speed)))
+    assert metrics["progress_window"] == 10.0
+    # A serpentine gait swims more than it progresses along the line.
+    assert metrics["mean_progress_speed"] < float(np.mean(result.u))
+
+
+def test_a_progress_window_shorter_than_two_steps_is_refused() -> None:
+    with pytest.raises(ParameterError, match="progress_window must be at least two control"):
+        track(
+            SleighEnv(episode_seconds=10.0),
+            _sinusoidal_gait(1.0, 0.1),
+            Path.line(),
+            SpeedSchedule.parse("0:1"),
+            10.0,
+            max_seconds=5.0,
+            progress_window=0.15,
+        )
+
+
 def test_tracking_metrics_do_not_depend_on_the_paths_orientation() -> None:
     """Frame invariance: rotating path and start together changes no metric."""
     straight, rotated = _track_line(0.0).metrics(), _track_line(0.3).metrics()

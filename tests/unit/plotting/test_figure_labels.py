@@ -12,7 +12,13 @@ from kutta.plotting.identify import (
     limit_cycle_figure,
     vector_field_figure,
 )
-from kutta.plotting.tracking import TrackingCase, TrackingTrace, tracking_figure
+from kutta.plotting.tracking import (
+    StationTrace,
+    TrackingCase,
+    TrackingTrace,
+    station_figure,
+    tracking_figure,
+)
 
 
 def _trace(label: str, limit: float | None = 4.0) -> TrackingTrace:
@@ -67,6 +73,61 @@ def test_torque_panel_without_a_limit_draws_no_dashed_lines() -> None:
     reference = np.column_stack([np.linspace(0, 10, 20), np.zeros(20)])
     figure = tracking_figure([TrackingCase("line", reference, [_trace("sleigh", None)])])
     assert all(line.get_linestyle() == "-" for line in _torque_axes(figure).get_lines())
+
+
+def test_the_path_panel_names_d_and_draws_the_ideal_pursuer_and_progress_speed() -> None:
+    reference = np.column_stack([np.linspace(0, 10, 20), np.zeros(20)])
+    base = _trace("swimmer")
+    along = np.full(base.times.size, 0.9)
+    trace = TrackingTrace(
+        base.label,
+        base.times,
+        base.position,
+        base.u,
+        base.u_reference,
+        base.torque,
+        base.raw_action,
+        base.torque_limit,
+        along,
+    )
+    ideal = np.column_stack([np.linspace(0, 10, 50), np.full(50, 0.3)])
+    figure = tracking_figure([TrackingCase("square", reference, [trace], 10.0, ideal)])
+    path = next(ax for ax in figure.axes if ax.get_title().startswith("(p)"))
+    assert path.get_title() == "(p) square: path, d = 10 BL"
+    lines = {line.get_label(): line for line in path.get_lines()}
+    assert lines["ideal pursuer (floor)"].get_linestyle() == ":"
+    np.testing.assert_array_equal(lines["ideal pursuer (floor)"].get_ydata(), ideal[:, 1])
+    speed = next(ax for ax in figure.axes if ax.get_title().startswith("(v)"))
+    assert speed.get_title().endswith("along the path dotted")
+    progress = {line.get_label(): line for line in speed.get_lines()}["swimmer: along the path"]
+    assert progress.get_linestyle() == ":"
+    # Without d, the ideal or the progress speed, the figure is the paper's.
+    plain = tracking_figure([TrackingCase("line", reference, [base])])
+    assert {ax.get_title() for ax in plain.axes} >= {
+        "(p) line: path",
+        "(v) speed, reference dashed",
+    }
+
+
+def test_station_figure_panels_carry_units_and_the_station() -> None:
+    t = np.linspace(0.1, 20.0, 200)
+    trace = StationTrace(
+        "sleigh", t, np.column_stack([t, np.sin(t)]), np.abs(np.sin(t)), 0.1 * np.sin(t), t
+    )
+    figure = station_figure(trace, (5.0, 0.0), 0.5, 2.0, 4.0, np.zeros((3, 2)))
+    titles = {ax.get_title(): ax for ax in figure.axes}
+    assert set(titles) == {
+        "(p) path about the station",
+        "(r) distance from the point",
+        "(h) heading error",
+        "(T) applied torque",
+    }
+    assert titles["(r) distance from the point"].get_ylabel() == "distance [BL]"
+    assert titles["(h) heading error"].get_ylabel() == "psi - theta [deg]"
+    heading = titles["(h) heading error"].get_lines()[0]
+    np.testing.assert_allclose(heading.get_ydata(), np.degrees(0.1 * np.sin(t)))
+    plane = {line.get_label() for line in titles["(p) path about the station"].get_lines()}
+    assert {"station", "near radius 2 BL", "ideal keeper (floor)", "sleigh"} <= plane
 
 
 def test_fig3_axes_carry_units() -> None:
