@@ -13,6 +13,7 @@ from kutta.cli import (
     reproduce_cmd,  # noqa: F401  (registers `kutta reproduce`)
     rl_cmds,  # noqa: F401  (registers `kutta train`, `kutta evaluate`, `kutta plot-runs`)
     sleigh_cmd,  # noqa: F401  (registers `kutta sleigh`)
+    station_cmd,  # noqa: F401  (registers `kutta station`)
     track_cmd,  # noqa: F401  (registers `kutta track`)
 )
 from kutta.cli.app import app
