@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kutta.errors import ParameterError
-from kutta.tracking import Path, ideal_pursuit
+from kutta.tracking import Path, ideal_pursuit, progress_speed
 
 #: Rounding of a few thousand steps of order 0.1 on numbers of order 100 [BL].
 ROUNDING = 1e-9
@@ -107,3 +107,21 @@ def test_bad_arguments_are_refused(arguments: dict[str, object], message: str) -
     values.update(arguments)
     with pytest.raises(ParameterError, match=message):
         ideal_pursuit(**values)  # type: ignore[arg-type]
+
+
+def test_inside_a_circle_the_ideal_pursuer_progresses_faster_than_it_moves() -> None:
+    """Going round at radius r < R at speed u, the closest point of the circle moves at
+    u R / r: the progress speed exceeds the body's speed by the factor R / r."""
+    radius = 30.0
+    path = Path.circle(radius, center=(0.0, radius), start_angle=-0.5 * math.pi, turns=2.0)
+    run = ideal_pursuit(path, constant(1.0), sight_horizon=10.0, dt=DT, max_seconds=120.0)
+    speed = progress_speed(run.t, run.progress, run.u_reference, window=10.0)
+    settled = run.t > 40.0
+    inner = radius - run.cross_track[settled]  # r, measured 28.22 .. 28.26 BL
+    # On the polyline, a point inside projects onto a chord more slowly than R / r and
+    # jumps ahead by about segment (R - r) / R where the closest chord changes; a window of
+    # W seconds holds one jump more or less at either end (measured: within 2.1e-3 BL/s).
+    segment = float(np.max(np.diff(path.arc_length())))
+    jumps = 2.0 * segment * float(np.max(radius - inner)) / radius / 10.0
+    np.testing.assert_allclose(speed.speed[settled], radius / inner, atol=jumps)
+    assert speed.metrics()["mean_progress_speed_bias"] > 0.05  # measured 0.057 BL/s
