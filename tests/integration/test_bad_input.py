@@ -84,6 +84,7 @@ CASES: dict[str, tuple[list[str], str]] = {
     ),
     "reproduce --out is a file": (["reproduce", "--out", "file"], "--out 'file' is a file"),
     "track --out is a file": (["track", "ckpt", "--out", "file"], "--out 'file' is a file"),
+    "station --out is a file": (["station", "ckpt", "--out", "file"], "--out 'file' is a file"),
     "plot-runs --out is a folder": (
         ["plot-runs", "run", "--out", "."],
         "--out '.' is a directory, not a file",
@@ -154,7 +155,7 @@ def _damaged_checkpoint(folder: Path, name: str) -> Path:
     return checkpoint
 
 
-@pytest.mark.parametrize("command", ["evaluate", "track"])
+@pytest.mark.parametrize("command", ["evaluate", "track", "station"])
 @pytest.mark.parametrize("name", ["weights.npz", "state.json"])
 def test_damaged_checkpoints_are_refused_naming_the_file(
     command: str, name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch

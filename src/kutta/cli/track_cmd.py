@@ -56,7 +56,7 @@ def track(
     Writes trajectory.npz, trajectory.csv, path.csv, tracking.png (path, speed and torque
     panels) and metrics.json / metrics.csv: cross-track distance [BL] beside that of an
     ideal pursuer (a point at the reference speed turning instantly to pure pursuit's
-    heading: the floor pure pursuit's geometry sets), the body-frame speed error and the
+    heading: what pure pursuit's geometry itself costs), the body-frame speed error and the
     progress-speed error (speed along the path) [BL/s], path completed, and d.
     """
     from kutta.experiments.policy_environment import describe_line
