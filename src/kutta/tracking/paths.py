@@ -90,9 +90,8 @@ def _legs(corners: np.ndarray, spacing: float) -> np.ndarray:
     leg cut into equal segments no longer than ``spacing`` [BL]; every corner is a point."""
     steps = np.diff(corners, axis=0)
     lengths = np.hypot(*steps.T)
-    counts = np.maximum(np.ceil(lengths / spacing - 1e-9), 1).astype(
-        np.int64
-    )  # 1e-9 as in _segment_count
+    # 1e-9 [-] as in _segment_count: a leg of k * spacing gets k segments.
+    counts = np.maximum(np.ceil(lengths / spacing - 1e-9), 1).astype(np.int64)
     leg = np.repeat(np.arange(counts.size), counts)
     ends = np.cumsum(counts)
     within = np.arange(int(ends[-1])) - np.repeat(ends - counts, counts) + 1
