@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from kutta.cli import (
     export_cmd,  # noqa: F401  (registers `kutta export`)
+    grid_cmds,  # noqa: F401  (registers `kutta grid-eval`, `kutta gait-search`)
     identify_cmds,  # noqa: F401  (registers `kutta dataset`, `kutta fit`)
     panel_cmds,  # noqa: F401  (registers `kutta validate`, `kutta swim`)
     reproduce_cmd,  # noqa: F401  (registers `kutta reproduce`)
