@@ -174,9 +174,11 @@ def run_gait_search(
     executor: Executor | None = None,
 ) -> dict[str, Any]:
     """Search the gait on the sleigh ``params`` (``--params``), write ``gait.json`` and
-    ``search.csv`` into ``out``; return a JSON-ready summary with the search's cost."""
+    ``search.csv`` into ``out``; return a JSON-ready summary with the search's cost. The
+    gait is called ``tuned-gait-<preset or file stem>``."""
     spec = EnvironmentSpec.sleigh(sleigh_parameters("--params", params))
-    result = search_gait(spec, settings, executor)
+    name = f"tuned-gait-{Path(params or 'low-speed').stem}"
+    result = search_gait(spec, settings, executor, name)
     path = write_search(result, out)
     described = result.describe()
     text = io.StringIO()
@@ -191,6 +193,7 @@ def run_gait_search(
     write_text(Path(out) / "search.csv", text.getvalue())
     return {
         "gait": str(path),
+        "name": name,
         "params": params or "low-speed",
         "episodes": result.episodes,
         "simulated_seconds": result.episodes * settings.episode_seconds,

@@ -162,6 +162,7 @@ def test_run_gait_search_writes_the_gait_and_its_table(tmp_path: Path) -> None:
     rows = list(csv.DictReader((tmp_path / "search" / "search.csv").read_text().splitlines()))
     assert len(rows) == 1
     assert float(rows[0]["reward_per_step"]) >= float(rows[0]["coarse_reward_per_step"])
+    assert summary["name"] == "tuned-gait-low-speed"
     gait = json.loads((tmp_path / "search" / "gait.json").read_text())
     assert gait["table"]["amplitude"] == [float(rows[0]["amplitude"])]
     assert math.isfinite(gait["search"]["wall_seconds"])
