@@ -27,6 +27,7 @@ import dataclasses
 import io
 import math
 import os
+import pickle
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -458,6 +459,15 @@ def run_batch_job(job: BatchJob) -> BatchRecord:
     return run_batch(job.controller, job.spec, job.episodes, job.step_time)
 
 
+def travels(controller: Controller) -> bool:
+    """Whether ``controller`` pickles (and so can run on a process pool or Ray)."""
+    try:
+        pickle.dumps(controller)
+    except Exception:  # whatever pickling raises (closures, exported sessions): no
+        return False
+    return True
+
+
 def run_batches(jobs: Sequence[BatchJob], executor: Executor | None = None) -> list[BatchRecord]:
     """The records of ``jobs`` in their order, on ``executor`` (in-process when omitted or
     when there is one job)."""
@@ -740,9 +750,11 @@ def evaluate_grid(
     ``spec`` gives the body, dt and tau_m; the grid the episode length, targets and starts;
     the controller its observation. ``batch_size`` episodes run together (default: all of
     them on the sleigh, one on the swimmer); the batches go to ``executor`` (in-process when
-    omitted). The numbers do not depend on either.
+    omitted, or when the controller does not pickle). The numbers do not depend on either.
     """
     prepared = grid_environment(spec, controller.observation_fields, grid.episode_seconds)
+    if executor is not None and not travels(controller):
+        executor = None  # an exported policy, a closure: it runs here
     episodes = grid.episodes()
     default = len(episodes) if prepared.backend == "sleigh" else 1
     size = default if batch_size is None else checks.positive_int("batch_size", batch_size)

@@ -8,12 +8,14 @@ import math
 import pickle
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from kutta.agents.checkpoint import Checkpoint, save_checkpoint
 from kutta.agents.networks import Actor
+from kutta.agents.policy_record import PolicyRecord
 from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.experiments.controller_grid import (
@@ -29,12 +31,17 @@ from kutta.experiments.controller_grid import (
     initial_state,
     select_best,
     settling_time,
+    travels,
     win_table,
     write_grid_results,
 )
+from kutta.parallel.executors import InProcessExecutor
 from kutta.policy import Policy
 
 SHIPPED = Path(__file__).resolve().parents[3] / "policies" / "quick-low-speed"
+#: An exported policy's torque goes through tau_m tanh(a / tau_m) clipped, a checkpoint's
+#: through the same: rewards per step agree to rounding.
+TORQUE_ROUNDING = 1e-9
 #: Exact arithmetic on the recorded arrays: sums of 1000 equal terms round to this.
 CLOSED_FORM = 1e-12
 #: A grid from rest with one constant-heading case and one heading step, 30 s episodes.
@@ -187,6 +194,33 @@ def test_the_policy_adapter_is_policy_torque(shipped: PolicyController) -> None:
     rebuilt = pickle.loads(pickle.dumps(shipped))
     assert rebuilt.name == "shipped"
     np.testing.assert_array_equal(rebuilt.torque(rows, 0.0), expected)
+
+
+def test_a_controller_that_does_not_pickle_runs_in_this_process(
+    sleigh: EnvironmentSpec, shipped: PolicyController
+) -> None:
+    class Counting(InProcessExecutor):
+        calls = 0
+
+        def map_scheduled(self, function: Any, items: Any, *args: Any, **kwargs: Any) -> Any:
+            Counting.calls += 1
+            return super().map_scheduled(function, items, *args, **kwargs)
+
+    exported = PolicyController(
+        Policy(shipped.policy.torque, PolicyRecord(), "exported.onnx"), "exported"
+    )
+    assert travels(shipped)
+    assert not travels(exported)
+    with pytest.raises(ParameterError, match="runs in this process only"):
+        pickle.dumps(exported)
+    first = evaluate_grid(exported, sleigh, SHORT, Counting(), batch_size=3)
+    assert Counting.calls == 0
+    evaluate_grid(shipped, sleigh, SHORT, Counting(), batch_size=3)
+    assert Counting.calls == 1
+    expected = evaluate_grid(shipped, sleigh, SHORT).to_rows()
+    assert [r["reward_per_step"] for r in first.to_rows()] == pytest.approx(
+        [r["reward_per_step"] for r in expected], abs=TORQUE_ROUNDING
+    )
 
 
 def test_an_action_controller_scales_actions_to_torques() -> None:
