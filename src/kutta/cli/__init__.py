@@ -7,6 +7,7 @@ package imports them in the order they appear in ``kutta --help``.
 from __future__ import annotations
 
 from kutta.cli import (
+    baseline_cmd,  # noqa: F401  (registers `kutta baseline train`, `kutta baseline fine-tune`)
     export_cmd,  # noqa: F401  (registers `kutta export`)
     identify_cmds,  # noqa: F401  (registers `kutta dataset`, `kutta fit`)
     panel_cmds,  # noqa: F401  (registers `kutta validate`, `kutta swim`)
