@@ -180,8 +180,8 @@ class BaselineBudget:
 
 
 #: Budgets of the baselines (measured on 2 cores: docs/baselines.md).
-QUICK = BaselineBudget("quick", 30_000, 8, 1, 2, 2_000, 1, 1)
-FULL = BaselineBudget("full", 200_000, 8, 1, 4, 15_000, 1, 1)
+QUICK = BaselineBudget("quick", 20_000, 8, 1, 4, 2_000, 1, 1)
+FULL = BaselineBudget("full", 100_000, 8, 1, 8, 10_000, 1, 1)
 BUDGETS = {"quick": QUICK, "full": FULL}
 
 
