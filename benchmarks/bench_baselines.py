@@ -9,7 +9,8 @@ Prints, on this machine:
   step per step, torch's default threads): the reference of about 65 steps/s;
 * training steps/s of TD3 and SAC on the ``KuttaVecEnv`` (the paper's 5 x 40 networks, one
   torch thread) at several (n_envs, train_freq, gradient_steps), with the updates per
-  transition ``gradient_steps / (n_envs train_freq)``.
+  transition ``gradient_steps / (n_envs train_freq)``, and with SB3's default network sizes
+  at one body and one update per step.
 
 Each training measurement starts after SB3's warm-up (``learning_starts``) and times
 ``--steps`` environment steps. Run: ``.venv/bin/python benchmarks/bench_baselines.py``.
@@ -28,7 +29,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
-from kutta.baselines.config import BaselineConfig
+from kutta.baselines.config import PAPER_NET_ARCH, BaselineConfig
 from kutta.baselines.training import build_model, environment_spec
 from kutta.baselines.vec_env import KuttaVecEnv
 
@@ -67,11 +68,20 @@ def stock_speed(steps: int) -> float:
     return _timed_learn(TD3("MlpPolicy", env, seed=0, verbose=0, device="cpu"), steps)
 
 
-def baseline_speed(algorithm: str, setting: tuple[int, int, int], steps: int) -> float:
+def baseline_speed(
+    algorithm: str,
+    setting: tuple[int, int, int],
+    steps: int,
+    net_arch: tuple[int, ...] = PAPER_NET_ARCH,
+) -> float:
     """Training steps/s of ``algorithm`` on the KuttaVecEnv at ``setting``."""
     bodies, frequency, gradient = setting
     config = BaselineConfig(
-        algorithm=algorithm, n_envs=bodies, train_freq=frequency, gradient_steps=gradient
+        algorithm=algorithm,
+        n_envs=bodies,
+        train_freq=frequency,
+        gradient_steps=gradient,
+        net_arch=net_arch,
     )
     venv = KuttaVecEnv(environment_spec(config), bodies)
     return _timed_learn(build_model(config, venv), steps)
@@ -102,6 +112,9 @@ def main() -> None:
                 f"  {algorithm:9s}  {setting[0]:6d}  {setting[1]:10d}  {setting[2]:14d}  "
                 f"{ratio:18.3f}  {speed:7.0f}"
             )
+    for algorithm, default in (("td3", (400, 300)), ("sac", (256, 256))):
+        speed = baseline_speed(algorithm, (1, 1, 1), args.steps, default)
+        print(f"  {algorithm} with SB3's default {list(default)} networks, (1, 1, 1): {speed:.0f}")
 
 
 if __name__ == "__main__":

@@ -78,7 +78,7 @@ def test_a_tiny_run_writes_its_configuration_log_and_checkpoint(tmp_path: Path) 
         _train("td3", tmp_path / "run")
 
 
-@pytest.mark.parametrize("algorithm", ["td3", "sac"])
+@pytest.mark.parametrize("algorithm", ["td3", pytest.param("sac", marks=pytest.mark.slow)])
 def test_the_same_seed_gives_the_same_result(tmp_path: Path, algorithm: str) -> None:
     first = _train(algorithm, tmp_path / "a", seed=5, net_arch=TINY)
     again = _train(algorithm, tmp_path / "b", seed=5, net_arch=TINY)
