@@ -146,7 +146,7 @@ class BaselineBudget:
         n_envs: sleighs stepped together.
         train_freq, gradient_steps: as :class:`BaselineConfig`'s (the update ratio is
             ``gradient_steps / (train_freq * n_envs)`` per transition).
-        swimmer_steps: environment steps of the fine-tuning on the swimmer.
+        swimmer_steps: environment steps of the fine-tuning on the swimmer (0: none).
         swimmer_n_envs, swimmer_gradient_steps: the fine-tuning's bodies and gradient
             steps per vector-env step (``train_freq`` 1).
     """
@@ -159,6 +159,12 @@ class BaselineBudget:
     swimmer_steps: int
     swimmer_n_envs: int
     swimmer_gradient_steps: int
+
+    def __post_init__(self) -> None:
+        for name in ("env_steps", "n_envs", "train_freq", "swimmer_n_envs"):
+            checks.positive_int(f"budget.{name}", getattr(self, name))
+        if self.swimmer_steps != 0:
+            checks.positive_int("budget.swimmer_steps", self.swimmer_steps)
 
     def surrogate_changes(self) -> dict[str, Any]:
         """The :class:`BaselineConfig` fields of the surrogate run."""

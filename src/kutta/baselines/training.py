@@ -31,7 +31,12 @@ import numpy as np
 
 from kutta import checks
 from kutta.agents.config import EnvironmentConfig, build
-from kutta.baselines.config import BaselineConfig, config_to_dict, config_to_toml
+from kutta.baselines.config import (
+    BaselineBudget,
+    BaselineConfig,
+    config_to_dict,
+    config_to_toml,
+)
 from kutta.baselines.dependency import require
 from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
@@ -145,6 +150,44 @@ def fine_tune_sb3(
     ``out`` (:func:`fine_tune_config`; the module's description says what carries over)."""
     config = fine_tune_config(checkpoint, swimmer_steps, environment, **settings)
     return run_baseline(config, out)
+
+
+def train_and_fine_tune(
+    algorithm: str,
+    budget: BaselineBudget,
+    seed: int = 0,
+    *,
+    out: str | os.PathLike[str],
+    environment: EnvironmentConfig | None = None,
+    swimmer: EnvironmentConfig | None = None,
+    progress_bar: bool = False,
+) -> tuple[BaselineRun, BaselineRun | None]:
+    """A baseline stage's two runs: ``algorithm`` on the surrogate (``environment``) into
+    ``out/surrogate``, then fine-tuned on the swimmer (``swimmer``: the checkpoint's dt and
+    tau_m by default) into ``out/fine-tuned``, at ``budget`` (no fine-tuning when its
+    ``swimmer_steps`` is 0). The surrogate run's policy is the transfer without
+    fine-tuning."""
+    surrogate = train_sb3(
+        algorithm,
+        environment,
+        seed=seed,
+        out=Path(out) / "surrogate",
+        progress_bar=progress_bar,
+        **budget.surrogate_changes(),
+    )
+    changes = budget.swimmer_changes()
+    steps = changes.pop("env_steps")
+    if steps == 0:
+        return surrogate, None
+    tuned = fine_tune_sb3(
+        surrogate.checkpoint,
+        steps,
+        out=Path(out) / "fine-tuned",
+        environment=swimmer,
+        progress_bar=progress_bar,
+        **changes,
+    )
+    return surrogate, tuned
 
 
 def run_baseline(config: BaselineConfig, out: str | os.PathLike[str]) -> BaselineRun:

@@ -14,8 +14,8 @@ pytest.importorskip("stable_baselines3")
 from kutta.agents.config import EnvironmentConfig
 from kutta.baselines import dependency
 from kutta.baselines.callback import COLUMNS
-from kutta.baselines.config import BaselineConfig, load_baseline_config
-from kutta.baselines.training import BaselineRun, fine_tune_sb3, train_sb3
+from kutta.baselines.config import BaselineBudget, BaselineConfig, load_baseline_config
+from kutta.baselines.training import BaselineRun, fine_tune_sb3, train_and_fine_tune, train_sb3
 from kutta.errors import ParameterError
 from kutta.fileio import load_npz
 from kutta.policy import Policy
@@ -133,17 +133,23 @@ def test_fine_tuning_continues_the_checkpoint(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_fine_tuning_on_the_swimmer(tmp_path: Path) -> None:
-    source = _train("sac", tmp_path / "source")
-    swimmer = EnvironmentConfig(backend="swimmer", episode_seconds=2.0)
-    tuned = fine_tune_sb3(
-        source.checkpoint, 60, out=tmp_path / "tuned", environment=swimmer, warmup_steps=20
+def test_a_stage_trains_and_fine_tunes_on_the_swimmer(tmp_path: Path) -> None:
+    tiny = BaselineBudget("tiny", 200, BODIES, 1, 1, 1050, 1, 1)
+    surrogate, tuned = train_and_fine_tune(
+        "sac",
+        tiny,
+        out=tmp_path,
+        environment=EnvironmentConfig(episode_seconds=SECONDS),
+        swimmer=EnvironmentConfig(backend="swimmer", episode_seconds=2.0),
     )
-    assert tuned.env_steps == 60
-    assert tuned.gradient_steps == 41
+    assert surrogate.run_dir == tmp_path / "surrogate"
+    assert surrogate.env_steps == 200
+    assert tuned is not None
+    assert tuned.env_steps == 1050
+    assert tuned.gradient_steps == 51  # after the warm-up of 1000 steps (the default)
     assert tuned.policy.environment is not None
     assert tuned.policy.environment.backend == "swimmer"
-    assert _progress(tuned.run_dir).shape[0] == 3  # 20-step episodes
+    assert _progress(tuned.run_dir).shape[0] == 1050 // 20  # 20-step episodes
 
 
 @pytest.mark.parametrize(
