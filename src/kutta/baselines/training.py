@@ -322,11 +322,14 @@ def _initial_arrays(config: BaselineConfig) -> dict[str, np.ndarray] | None:
             f"{list(source.net_arch)}; this run is {config.algorithm} with "
             f"{list(config.net_arch)}: they must agree"
         )
-    trained, now = source.environment, config.environment
-    if (trained.dt, trained.torque_limit) != (now.dt, now.torque_limit):
+    recorded = state.get("policy")
+    entry: dict[str, Any] = recorded if isinstance(recorded, dict) else {}
+    dt, torque_limit = entry.get("dt"), entry.get("torque_limit")
+    now = environment_spec(config)
+    if (dt, torque_limit) != (now.dt, now.torque_limit):
         raise ParameterError(
-            f"{config.init_checkpoint} was trained at dt = {trained.dt}, tau_m = "
-            f"{trained.torque_limit}; this run's environment has dt = {now.dt}, tau_m = "
-            f"{now.torque_limit}: the actions would mean other torques"
+            f"{config.init_checkpoint} was trained at dt = {dt}, tau_m = {torque_limit}; "
+            f"this run's environment has dt = {now.dt}, tau_m = {now.torque_limit}: the "
+            "actions would mean other torques"
         )
     return arrays

@@ -121,6 +121,15 @@ def test_fine_tuning_continues_the_checkpoint(tmp_path: Path) -> None:
     assert moved.gradient_steps == 51  # after steps 50, 51, ..., 100
     weights = _actor(moved.checkpoint)["actor.layers.0.weight"]
     assert not np.array_equal(weights, _actor(source.checkpoint)["actor.layers.0.weight"])
+    small = _train("td3", tmp_path / "small", net_arch=TINY)
+    again = fine_tune_sb3(
+        small.checkpoint,
+        50,
+        out=tmp_path / "small-tuned",
+        environment=environment,
+        progress_bar=False,
+    )
+    assert again.config.net_arch == TINY
     with pytest.raises(ParameterError, match="must agree"):
         fine_tune_sb3(source.checkpoint, 100, out=tmp_path / "x", algorithm="sac")
     with pytest.raises(ParameterError, match="actions would mean other torques"):
