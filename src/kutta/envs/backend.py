@@ -48,6 +48,10 @@ class Backend(Protocol):
     def set_params(self, params: object) -> None:
         """Take new body parameters (same type) for the next episode; call before reset."""
 
+    def set_body_params(self, index: int, params: object) -> None:
+        """Take new parameters (same type) for body ``index`` alone (per-body
+        randomisation); call before reset."""
+
     def outline(self, index: int) -> np.ndarray:
         """(K, 2) float64 outline of body ``index`` in the world frame [BL], for rendering."""
 
@@ -87,6 +91,8 @@ class SleighBackend:
         self.substeps = checks.positive_int("substeps", substeps)
         self._state = np.zeros((self.batch_size, STATE_SIZE))
         self._outline = foil_outline()
+        #: Each body's parameters when they differ (:meth:`set_body_params`), else None.
+        self._body_params: list[SleighParams] | None = None
 
     def reset(self, initial_states: np.ndarray) -> None:
         self._state = np.array(initial_states, dtype=np.float64).reshape(
@@ -94,7 +100,15 @@ class SleighBackend:
         )
 
     def step(self, torque: np.ndarray) -> None:
-        self._state = advance(self.params, self._state, torque, self.dt, self.substeps)
+        if self._body_params is None:
+            self._state = advance(self.params, self._state, torque, self.dt, self.substeps)
+            return
+        torques = np.asarray(torque, dtype=np.float64).reshape(self.batch_size)
+        rows = [  # one body at a time: each row's arithmetic is the batch's
+            advance(params, self._state[i : i + 1], torques[i : i + 1], self.dt, self.substeps)
+            for i, params in enumerate(self._body_params)
+        ]
+        self._state = np.concatenate(rows)
 
     def reset_body(self, index: int, state: np.ndarray) -> None:
         self._state = self._state.copy()
@@ -114,6 +128,14 @@ class SleighBackend:
         if not isinstance(params, SleighParams):
             raise ParameterError(f"params must be a SleighParams, got {params!r}")
         self.params = params
+        self._body_params = None
+
+    def set_body_params(self, index: int, params: object) -> None:
+        if not isinstance(params, SleighParams):
+            raise ParameterError(f"params must be a SleighParams, got {params!r}")
+        if self._body_params is None:
+            self._body_params = [self.params] * self.batch_size
+        self._body_params[index] = params
 
     def outline(self, index: int) -> np.ndarray:
         _, _, x, y, theta = self._state[index]

@@ -171,6 +171,9 @@ class CurrentBackend:
     def set_params(self, params: object) -> None:
         self.inner.set_params(params)
 
+    def set_body_params(self, index: int, params: object) -> None:
+        self.inner.set_body_params(index, params)
+
     def outline(self, index: int) -> np.ndarray:
         return np.asarray(self.inner.outline(index) + self._offset)
 

@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from kutta import checks
 from kutta.envs.backend import Backend
+from kutta.envs.disturbances import (
+    ActionQueue,
+    WrapperSettings,
+    noisy_observation,
+    randomized_body,
+)
 from kutta.envs.task import (
     OBSERVATION_FIELDS,
     TaskConfig,
     check_actions,
     envelope_message,
+    observation_bounds,
     observe,
     outside_envelope,
     tracking_reward,
@@ -21,6 +29,8 @@ from kutta.envs.task import (
     validate_target_speed,
 )
 from kutta.errors import ParameterError
+from kutta.panel.swimmer import SwimmerParams
+from kutta.sleigh import SleighParams
 from kutta.sleigh.dynamics import STATE_SIZE
 
 #: Keys accepted in ``reset(options=...)``.
@@ -35,14 +45,27 @@ class TaskRunner:
     reason in ``info["failure"]`` and reward 0, and restarts it at rest where it last was
     inside the envelope, while the other bodies run on. Without it (the single
     environment) such a state raises :class:`~kutta.errors.SimulationError`.
+
+    With ``wrappers`` (:class:`~kutta.envs.disturbances.WrapperSettings`) the runner applies
+    them to every body, as the single-environment wrappers of :mod:`kutta.envs.wrappers`
+    do to one: each body draws from its own generator (given to :meth:`reset`), in their
+    order; the noise goes into the observations returned (the reward and ``info`` keep
+    the true state), the latency delays the actions given (``info["torque"]`` is the
+    applied one), the randomisation draws each body's parameters at every reset
+    (``info["body_mass"]``, ...).
     """
 
     def __init__(
-        self, backend: Backend, config: TaskConfig, isolate_failures: bool = False
+        self,
+        backend: Backend,
+        config: TaskConfig,
+        isolate_failures: bool = False,
+        wrappers: WrapperSettings | None = None,
     ) -> None:
         self.backend = backend
         self.config = config
         self.isolate_failures = isolate_failures
+        self.wrappers = wrappers
         self._range = config.u_target_range
         size = backend.batch_size
         self.u_target = np.full(size, self._range[0])
@@ -53,6 +76,32 @@ class TaskRunner:
         self.failure = np.full(size, "", dtype=object)
         self._observation = np.zeros((size, len(config.observations)), dtype=np.float32)
         self._theta_error = np.zeros(size)
+        self._generators: Sequence[np.random.Generator] | None = None
+        self._low, self._high = observation_bounds(config.observations)
+        self._deviations: np.ndarray | None = None
+        self._noise: np.ndarray | None = None
+        self._queue: ActionQueue | None = None
+        self._ranges: dict[str, tuple[float, float]] = {}
+        #: Each body's parameters in this episode (with the randomisation), else None.
+        self.body_params: list[SleighParams | SwimmerParams] | None = None
+        self._nominal: SleighParams | SwimmerParams = SleighParams.low_speed()
+        if wrappers is not None:
+            self._configure(wrappers)
+
+    def _configure(self, wrappers: WrapperSettings) -> None:
+        size = self.backend.batch_size
+        if wrappers.noise is not None:
+            self._deviations = wrappers.noise.deviations(self.config.observations)
+            self._noise = np.zeros((size, len(self.config.observations)))
+        if wrappers.latency is not None:
+            self._queue = ActionQueue(wrappers.latency.steps, (size,))
+        if wrappers.randomize is not None:
+            nominal = getattr(self.backend, "params", None)
+            if not isinstance(nominal, SleighParams | SwimmerParams):
+                raise ParameterError("the randomisation needs a sleigh or swimmer backend")
+            self._nominal = nominal
+            self._ranges = wrappers.randomize.ranges(nominal)
+            self.body_params = [nominal] * size
 
     @property
     def u_target_range(self) -> tuple[float, float]:
@@ -69,9 +118,17 @@ class TaskRunner:
         return self.steps * self.config.dt
 
     def reset(
-        self, rng: np.random.Generator, options: dict[str, Any] | None
+        self,
+        rng: np.random.Generator,
+        options: dict[str, Any] | None,
+        generators: Sequence[np.random.Generator] | None = None,
     ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Start an episode; return (B, n) observations and the info arrays."""
+        """Start an episode; return (B, n) observations and the info arrays.
+
+        ``generators``: one per body, each drawing that body's u_t and disturbances (as a
+        single environment's ``np_random``); required with wrappers. Without them the
+        batch draws its u_t from ``rng``.
+        """
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
@@ -79,8 +136,23 @@ class TaskRunner:
                 f"unknown reset option(s) {unknown}; allowed: {', '.join(RESET_OPTIONS)}"
             )
         size = self.backend.batch_size
+        if generators is None and self.wrappers is not None:
+            raise ParameterError("a task with wrappers needs one generator per body to reset")
+        if generators is not None and len(generators) != size:
+            raise ParameterError(
+                f"reset needs {size} generators (one per body), got {len(generators)}"
+            )
+        self._generators = generators
+        if generators is not None and self.body_params is not None:
+            for index, generator in enumerate(generators):  # before u_t: the wrapper's order
+                params = randomized_body(self._nominal, self._ranges, generator)
+                self.backend.set_body_params(index, params)
+                self.body_params[index] = params
         low, high = self._range
-        drawn = rng.uniform(low, high, size=size)
+        if generators is None:
+            drawn = rng.uniform(low, high, size=size)
+        else:
+            drawn = np.array([g.uniform(low, high, size=1)[0] for g in generators])
         if options.get("u_target") is None:
             u_target = drawn
         else:
@@ -95,8 +167,11 @@ class TaskRunner:
         self.torque = np.zeros(size)
         self.action_clipped = np.zeros(size, dtype=bool)
         self.failure = np.full(size, "", dtype=object)
+        if self._queue is not None:
+            self._queue.clear()
         self._update_observation()
-        return self._observation.copy(), self.infos()
+        self._draw_noise()
+        return self._observed(), self.infos()
 
     def step(
         self, action: object
@@ -104,6 +179,8 @@ class TaskRunner:
         """Apply B actions; return observations, rewards (eq. 13), (B,) terminated (only
         with ``isolate_failures``), truncation and infos."""
         values = check_actions(action, self.backend.batch_size)
+        if self._queue is not None:  # checked when given, applied steps later
+            values = self._queue.push(values)
         self.action_clipped = np.abs(values) > 1.0
         self.torque = self.config.torque_limit * np.clip(values, -1.0, 1.0)
         size = self.backend.batch_size
@@ -119,7 +196,8 @@ class TaskRunner:
         reward = tracking_reward(u, self.u_target, self._theta_error, self.config.reward)
         reward[terminated] = 0.0
         truncated = self.steps >= self.config.episode_steps
-        return self._observation.copy(), reward, terminated, truncated, self.infos()
+        self._draw_noise()
+        return self._observed(), reward, terminated, truncated, self.infos()
 
     def _isolate(self, before: np.ndarray) -> np.ndarray:
         """(B,) bool: the bodies that left the envelope, each restarted at rest where it was."""
@@ -134,14 +212,28 @@ class TaskRunner:
         return failed
 
     def set_targets(self, u_target: object = None, theta_target: object = None) -> np.ndarray:
-        """Change the targets mid-episode (path tracking); return the new observations."""
+        """Change the targets mid-episode (path tracking); return the new observations
+        (with the sensor noise of this step, not a new draw)."""
         if u_target is not None:
             values = self._per_body("u_target", u_target)
             self.u_target = np.array([validate_target_speed(v) for v in values])
         if theta_target is not None:
             self.theta_target = self._per_body("theta_target", theta_target)
         self._update_observation()
-        return self._observation.copy()
+        return self._observed()
+
+    def _draw_noise(self) -> None:
+        """This step's sensor noise, one draw per body from its generator."""
+        if self._deviations is None or self._generators is None:
+            return
+        deviations, size = self._deviations, len(self._deviations)
+        self._noise = np.stack([deviations * g.standard_normal(size) for g in self._generators])
+
+    def _observed(self) -> np.ndarray:
+        """(B, n) float32 observations as the agent sees them (noisy with the noise)."""
+        if self._noise is None:
+            return self._observation.copy()
+        return noisy_observation(self._observation, self._noise, self._low, self._high)
 
     def infos(self) -> dict[str, np.ndarray]:
         """Info arrays over the batch: pose, torque (and whether the action was clipped),
@@ -163,6 +255,9 @@ class TaskRunner:
         }
         if self.isolate_failures:  # why a body's episode ended ("" while it runs)
             info["failure"] = self.failure.copy()
+        if self.body_params is not None:  # the randomised bodies of this episode
+            for name in self._ranges:
+                info[f"body_{name}"] = np.array([getattr(p, name) for p in self.body_params])
         info.update(self.backend.extras())
         return info
 

@@ -60,7 +60,7 @@ class SleighEnv(SwimmingEnv):
         **task: Any,
     ) -> None:
         spec = EnvironmentSpec.sleigh(params, substeps, **task)
-        super().__init__(spec.make_backend(1), spec.task, render_mode)
+        super().__init__(spec.make_backend(1), spec.task, render_mode, spec.wrappers)
         self.environment_spec = spec
 
 
@@ -75,7 +75,7 @@ class SleighVectorEnv(SwimmingVectorEnv):
         **task: Any,
     ) -> None:
         spec = EnvironmentSpec.sleigh(params, substeps, **task)
-        super().__init__(spec.make_backend(num_envs), spec.task)
+        super().__init__(spec.make_backend(num_envs), spec.task, spec.wrappers)
         self.environment_spec = spec
 
 

@@ -21,7 +21,9 @@ from typing import Any
 from kutta import checks
 from kutta.envs.backend import Backend, SleighBackend
 from kutta.envs.current import Current, CurrentBackend
+from kutta.envs.disturbances import WrapperSettings
 from kutta.envs.swimmer_backend import SwimmerBackend, resolve_swimmer_params
+from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import EXTRA_OBSERVATIONS, TaskConfig
 from kutta.envs.vector import SwimmingVectorEnv
 from kutta.errors import ParameterError
@@ -49,6 +51,10 @@ class EnvironmentSpec:
         panels: panels on the swimmer's foil (swimmer only; even, >= 8).
         current: the ambient water current (:class:`~kutta.envs.current.Current`), or
             None for still water (the paper's).
+        wrappers: the disturbances of every episode (sensor noise, actuation latency,
+            randomised bodies: :class:`~kutta.envs.disturbances.WrapperSettings`, or the
+            schema of :func:`~kutta.envs.wrappers.apply_wrappers`), or None (the paper's).
+            The environments this spec builds apply them to each body.
     """
 
     params: SleighParams | SwimmerParams = field(default_factory=SleighParams.low_speed)
@@ -57,6 +63,7 @@ class EnvironmentSpec:
     foil: str | Contour = "naca0018"
     panels: int = DEFAULT_PANELS
     current: Current | None = None
+    wrappers: WrapperSettings | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, SleighParams | SwimmerParams):
@@ -79,9 +86,14 @@ class EnvironmentSpec:
         if missing:
             raise ParameterError(
                 f"observations {missing} need the swimmer backend: the sleigh has no fluid "
-                f"force or moment (it offers {', '.join(backend.EXTRA_OBSERVATIONS)}: "
-                "v = b omega, its knife-edge constraint)"
+                f"force or moment (its extra is {', '.join(backend.EXTRA_OBSERVATIONS)} = "
+                "b omega, the knife-edge constraint; the swimmer's are "
+                f"{', '.join(SwimmerBackend.EXTRA_OBSERVATIONS)})"
             )
+        wrappers = WrapperSettings.resolve(self.wrappers)
+        if wrappers is not None:
+            wrappers.check(self.task.observations, self.params)
+        object.__setattr__(self, "wrappers", wrappers)
 
     @classmethod
     def sleigh(
@@ -94,8 +106,15 @@ class EnvironmentSpec:
         """The sleigh (a preset name, a ``.toml`` file or parameters); ``current`` as
         :meth:`Current.resolve <kutta.envs.current.Current.resolve>` takes it; ``task``:
         TaskConfig fields (``dt``, ``episode_seconds``, ``torque_limit``, ``reward``,
-        ``observations``, ...)."""
-        return cls(resolve_params(params), _task(task), substeps, current=_current(current))
+        ``observations``, ...) and ``wrappers``."""
+        wrappers = task.pop("wrappers", None)
+        return cls(
+            resolve_params(params),
+            _task(task),
+            substeps,
+            current=_current(current),
+            wrappers=WrapperSettings.resolve(wrappers),
+        )
 
     @classmethod
     def swimmer(
@@ -109,11 +128,18 @@ class EnvironmentSpec:
     ) -> EnvironmentSpec:
         """The swimmer (its defaults, a ``.toml`` file with a ``[swimmer]`` table, or
         parameters); ``foil``, ``panels``, ``current`` as the attributes; ``task``:
-        TaskConfig fields."""
+        TaskConfig fields and ``wrappers``."""
         if isinstance(foil, os.PathLike):
             foil = os.fspath(foil)
+        wrappers = WrapperSettings.resolve(task.pop("wrappers", None))
         return cls(
-            resolve_swimmer_params(params), _task(task), substeps, foil, panels, _current(current)
+            resolve_swimmer_params(params),
+            _task(task),
+            substeps,
+            foil,
+            panels,
+            _current(current),
+            wrappers,
         )
 
     @property
@@ -141,6 +167,10 @@ class EnvironmentSpec:
         task = dataclasses.replace(self.task, episode_seconds=episode_seconds)
         return dataclasses.replace(self, task=task)
 
+    def without_wrappers(self) -> EnvironmentSpec:
+        """The same environment without its disturbances (noise, latency, randomisation)."""
+        return dataclasses.replace(self, wrappers=None)
+
     def make_backend(self, batch_size: int) -> Backend:
         """A backend of ``batch_size`` bodies."""
         backend: Backend
@@ -155,19 +185,18 @@ class EnvironmentSpec:
         return backend
 
     def make_vector_env(self, batch_size: int) -> SwimmingVectorEnv:
-        """The task on ``batch_size`` bodies in lock step (one vector environment)."""
-        return SwimmingVectorEnv(self.make_backend(batch_size), self.task)
+        """The task on ``batch_size`` bodies in lock step (one vector environment), with
+        the spec's wrappers on every body."""
+        return SwimmingVectorEnv(self.make_backend(batch_size), self.task, self.wrappers)
+
+    def make_env(self) -> SwimmingEnv:
+        """The task on one body (a single environment), with the spec's wrappers."""
+        return SwimmingEnv(self.make_backend(1), self.task, wrappers=self.wrappers)
 
 
 def _task(settings: dict[str, Any]) -> TaskConfig:
     known = {f.name for f in dataclasses.fields(TaskConfig)}
-    if "wrappers" in settings:
-        raise ParameterError(
-            "wrappers are Gymnasium wrappers of a single environment: pass them to "
-            "gymnasium.make (or kutta.envs.wrappers.apply_wrappers), not to an "
-            "EnvironmentSpec (so not to kutta train)"
-        )
-    allowed = sorted(known | {"params", "foil", "panels", "substeps", "current"})
+    allowed = sorted(known | {"params", "foil", "panels", "substeps", "current", "wrappers"})
     checks.known_keys("environment setting(s)", set(settings) - known, allowed)
     if "observations" in settings and isinstance(settings["observations"], list):
         settings = {**settings, "observations": tuple(settings["observations"])}

@@ -99,6 +99,11 @@ class SwimmerBackend:
             swimmer.set_params(params)
         self.params = params
 
+    def set_body_params(self, index: int, params: object) -> None:
+        if not isinstance(params, SwimmerParams):
+            raise ParameterError(f"params must be a SwimmerParams, got {params!r}")
+        self.swimmers[index].set_params(params)
+
     def outline(self, index: int) -> np.ndarray:
         return self.swimmers[index].outline_world()
 

@@ -55,7 +55,7 @@ class SwimmerEnv(SwimmingEnv):
         **task: Any,
     ) -> None:
         spec = EnvironmentSpec.swimmer(params, foil, panels, substeps, **task)
-        super().__init__(spec.make_backend(1), spec.task, render_mode)
+        super().__init__(spec.make_backend(1), spec.task, render_mode, spec.wrappers)
         self.environment_spec = spec
 
 
@@ -73,7 +73,7 @@ class SwimmerVectorEnv(SwimmingVectorEnv):
         **task: Any,
     ) -> None:
         spec = EnvironmentSpec.swimmer(params, foil, panels, substeps, **task)
-        super().__init__(spec.make_backend(num_envs), spec.task)
+        super().__init__(spec.make_backend(num_envs), spec.task, spec.wrappers)
         self.environment_spec = spec
 
 

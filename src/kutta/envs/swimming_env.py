@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from kutta.envs.backend import Backend
+from kutta.envs.disturbances import WrapperSettings
 from kutta.envs.runner import RunnerAccess, TaskRunner
 from kutta.envs.task import TaskConfig, observation_bounds
 from kutta.errors import ParameterError
@@ -22,12 +23,21 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
     ``set_targets`` changes u_t and theta_target mid-episode (used for path tracking);
     ``u_target_range`` is a settable attribute, so a curriculum reaches it through vector
     environments with ``envs.call("set_u_target_range", 0.8, 1.2)``.
+
+    ``wrappers`` (the schema of :func:`kutta.envs.wrappers.apply_wrappers`) disturbs the
+    body inside the task, drawing from ``np_random`` as the Gymnasium wrappers of the same
+    settings do (the same episode for the same seed), while the environment stays a
+    :class:`SwimmingEnv` (``set_targets`` keeps working).
     """
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 10}  # noqa: RUF012
 
     def __init__(
-        self, backend: Backend, config: TaskConfig, render_mode: str | None = None
+        self,
+        backend: Backend,
+        config: TaskConfig,
+        render_mode: str | None = None,
+        wrappers: object = None,
     ) -> None:
         if backend.batch_size != 1:
             raise ParameterError(
@@ -39,7 +49,8 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
             )
         self.config = config
         self.render_mode = render_mode
-        self._runner = TaskRunner(backend, config)
+        settings = WrapperSettings.resolve(wrappers)
+        self._runner = TaskRunner(backend, config, wrappers=settings)
         low, high = observation_bounds(config.observations)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -49,7 +60,8 @@ class SwimmingEnv(RunnerAccess, gymnasium.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        observation, infos = self._runner.reset(self.np_random, options)
+        generators = None if self._runner.wrappers is None else [self.np_random]
+        observation, infos = self._runner.reset(self.np_random, options, generators)
         info = _first(infos)
         self._track = [(info["x"], info["y"])]
         return observation[0], info

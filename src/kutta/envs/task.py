@@ -64,6 +64,17 @@ OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
     "moment": (-FORCE_BOUND, FORCE_BOUND),
 }
 OBSERVATION_NAMES = tuple(OBSERVATION_BOUNDS)
+#: The unit of each observation component ("mass" is the body's mass unit).
+OBSERVATION_UNITS: dict[str, str] = {
+    "u": "BL/s",
+    "omega": "rad/s",
+    "theta_e": "rad",
+    "u_t": "BL/s",
+    "v": "BL/s",
+    "force_x": "mass BL/s^2",
+    "force_y": "mass BL/s^2",
+    "moment": "mass BL^2/s^2",
+}
 
 OBSERVATION_LOW = np.array([-SPEED_BOUND, -YAW_RATE_BOUND, -math.pi, 0.0], dtype=np.float32)
 OBSERVATION_HIGH = np.array(

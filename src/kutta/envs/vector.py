@@ -9,6 +9,7 @@ its next ``step`` resets it and returns its first observation with reward 0.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium
@@ -18,6 +19,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from kutta.envs.backend import Backend
+from kutta.envs.disturbances import WrapperSettings
 from kutta.envs.runner import RunnerAccess, TaskRunner
 from kutta.envs.task import TaskConfig, observation_bounds
 from kutta.errors import ParameterError
@@ -26,14 +28,24 @@ from kutta.errors import ParameterError
 class SwimmingVectorEnv(
     RunnerAccess, gymnasium.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]
 ):
-    """The swimming task for a batch backend of B bodies (all episodes in lock step)."""
+    """The swimming task for a batch backend of B bodies (all episodes in lock step).
+
+    ``wrappers`` (the schema of :func:`kutta.envs.wrappers.apply_wrappers`, or a
+    :class:`~kutta.envs.disturbances.WrapperSettings`) disturbs every body as those
+    wrappers disturb one environment; body b then draws from its own generator, seeded
+    ``seed + b`` by ``reset(seed=seed)`` (as Gymnasium seeds the sub-environments of a
+    ``SyncVectorEnv``) or ``seeds[b]`` by ``reset(seed=seeds)``, so the batch sees what B
+    wrapped single environments reset with those seeds see.
+    """
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
 
-    def __init__(self, backend: Backend, config: TaskConfig) -> None:
+    def __init__(self, backend: Backend, config: TaskConfig, wrappers: object = None) -> None:
         self.config = config
         self.num_envs = backend.batch_size
-        self._runner = TaskRunner(backend, config, isolate_failures=True)
+        settings = WrapperSettings.resolve(wrappers)
+        self._runner = TaskRunner(backend, config, isolate_failures=True, wrappers=settings)
+        self._generators: list[np.random.Generator] | None = None
         low, high = observation_bounds(config.observations)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -43,14 +55,41 @@ class SwimmingVectorEnv(
         self._rng = np.random.default_rng()
 
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        self,
+        *,
+        seed: int | Sequence[int] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset all B bodies; options as for the single env, each a number or B values."""
+        """Reset all B bodies; options as for the single env, each a number or B values.
+
+        ``seed``: one number seeds the batch's generator (and, with wrappers, body b's
+        own with ``seed + b``); B numbers give each body a generator of its own, which
+        then draws its u_t too (as B single environments would).
+        """
         if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        observation, infos = self._runner.reset(self._rng, options)
+            self._seed(seed)
+        if self._runner.wrappers is not None and self._generators is None:
+            self._generators = [np.random.default_rng() for _ in range(self.num_envs)]
+        observation, infos = self._runner.reset(self._rng, options, self._generators)
         self._needs_reset = False
         return observation, _stack_infos(infos)
+
+    def _seed(self, seed: int | Sequence[int]) -> None:
+        size = self.num_envs
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            self._rng = np.random.default_rng(seed)
+            if self._runner.wrappers is not None:
+                self._generators = [np.random.default_rng(int(seed) + b) for b in range(size)]
+            return
+        seeds = list(seed) if isinstance(seed, Sequence | np.ndarray) else []
+        if len(seeds) != size or not all(
+            isinstance(s, int | np.integer) and not isinstance(s, bool) and s >= 0 for s in seeds
+        ):
+            raise ParameterError(
+                f"seed must be a whole number or {size} whole numbers >= 0, got {seed!r}"
+            )
+        self._rng = np.random.default_rng(int(seeds[0]))
+        self._generators = [np.random.default_rng(int(s)) for s in seeds]
 
     def step(
         self, actions: np.ndarray
@@ -63,7 +102,7 @@ class SwimmingVectorEnv(
         """
         size = self.num_envs
         if self._needs_reset:
-            observation, infos = self._runner.reset(self._rng, None)
+            observation, infos = self._runner.reset(self._rng, None, self._generators)
             self._needs_reset = False
             zeros = np.zeros(size, dtype=bool)
             return observation, np.zeros(size), zeros, zeros.copy(), _stack_infos(infos)

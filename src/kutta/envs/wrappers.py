@@ -5,28 +5,35 @@ environment's own generator (``env.np_random``), so a seeded reset makes an epis
 repeatable. They are selectable by name from ``gymnasium.make``'s ``wrappers=`` keyword,
 e.g. ``wrappers={"noise": {"std": 0.02}, "latency": 2, "randomize": {"mass": (0.8, 1.2)}}``
 (:func:`apply_wrappers`), and are beyond the paper.
+
+Their settings and arithmetic are :mod:`kutta.envs.disturbances`'; the batched
+environments apply the same settings to B bodies at once (``SleighVectorEnv(...,
+wrappers=...)``, ``kutta train``), body b drawing what one of these stacks reset with its
+seed draws.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from collections import deque
-from collections.abc import Mapping, Sequence
 from typing import Any, SupportsFloat
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from kutta import checks
+from kutta.envs.disturbances import (
+    NOISELESS,
+    ActionQueue,
+    LatencySettings,
+    NoiseSettings,
+    RandomizationSettings,
+    WrapperSettings,
+    noisy_observation,
+    randomized_body,
+)
 from kutta.envs.task import OBSERVATION_FIELDS, check_actions
 from kutta.errors import ParameterError
 from kutta.panel.swimmer import SwimmerParams
 from kutta.sleigh import SleighParams
-
-#: Components the scalar form of ``SensorNoise(std=...)`` leaves exact: the target is
-#: known to the controller, not measured.
-NOISELESS = ("u_t",)
 
 
 def _observation_names(env: gymnasium.Env[Any, Any]) -> tuple[str, ...]:
@@ -43,7 +50,7 @@ class SensorNoise(gymnasium.ObservationWrapper[np.ndarray, np.ndarray, np.ndarra
         std: standard deviations in the observation's units: one number for every measured
             component (all but ``u_t``), a mapping from component names (``"u"``,
             ``"omega"``, ``"theta_e"``, ...) to deviations (others exact), or one number
-            per component. Each >= 0.
+            per component. Each >= 0 (:class:`~kutta.envs.disturbances.NoiseSettings`).
 
     The noisy observation is clipped to the observation space (e.g. ``theta_e`` to
     [-pi, pi]), so it stays a valid observation. The exact one is ``info["exact_observation"]``.
@@ -56,31 +63,11 @@ class SensorNoise(gymnasium.ObservationWrapper[np.ndarray, np.ndarray, np.ndarra
         if not isinstance(space, spaces.Box) or space.shape != (len(names),):
             raise ParameterError(f"SensorNoise needs a Box observation of {names}, got {space}")
         self._space = space
-        if isinstance(std, Mapping):
-            unknown = sorted(str(k) for k in std if k not in names)
-            if unknown:
-                raise ParameterError(
-                    f"noise.std: unknown observation(s) {unknown}; the observation is {names}"
-                )
-            values = [std.get(name, 0.0) for name in names]
-        elif isinstance(std, Sequence) and not isinstance(std, str):
-            values = list(std)
-            if len(values) != len(names):
-                raise ParameterError(
-                    f"noise.std must give {len(names)} deviations ({', '.join(names)}), "
-                    f"got {len(values)}"
-                )
-        else:
-            scalar = checks.non_negative("noise.std", std)
-            values = [0.0 if name in NOISELESS else scalar for name in names]
-        self.std = np.array(
-            [checks.non_negative(f"noise.std[{n}]", v) for n, v in zip(names, values, strict=True)]
-        )
+        self.std = NoiseSettings(std).deviations(names)  # type: ignore[arg-type]
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         noise = self.std * self.np_random.standard_normal(self.std.shape)
-        noisy = np.clip(observation + noise, self._space.low, self._space.high)
-        return noisy.astype(np.float32)
+        return noisy_observation(observation, noise, self._space.low, self._space.high)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -107,44 +94,26 @@ class ActionLatency(gymnasium.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.nda
 
     def __init__(self, env: gymnasium.Env[np.ndarray, np.ndarray], steps: object = 1) -> None:
         super().__init__(env)
-        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
-            raise ParameterError(f"latency.steps must be a whole number >= 0, got {steps!r}")
-        self.steps = int(steps)
+        self.steps = LatencySettings(steps).steps  # type: ignore[arg-type]
         space = env.action_space
         if not isinstance(space, spaces.Box):
             raise ParameterError(f"ActionLatency needs a Box action space, got {space}")
-        self._zero = np.zeros(space.shape, dtype=space.dtype)
-        self._queue: deque[np.ndarray] = deque()
+        self._queue = ActionQueue(self.steps, space.shape, space.dtype.type)
+        self._size = int(np.prod(space.shape))
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        self._queue = deque(self._zero.copy() for _ in range(self.steps))
+        self._queue.clear()
         return self.env.reset(seed=seed, options=options)
 
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        given = check_actions(action, int(self._zero.size)).reshape(self._zero.shape)
-        self._queue.append(given.astype(self._zero.dtype))
-        applied = self._queue.popleft()
+        applied = self._queue.push(check_actions(action, self._size))
         observation, reward, terminated, truncated, info = self.env.step(applied)
         info["applied_action"] = applied.tolist()
         return observation, reward, terminated, truncated, info
-
-
-#: Body parameters :class:`BodyRandomization` scales, by backend parameter type.
-_DAMPINGS = {
-    SwimmerParams: ("damping_u", "damping_v", "damping_omega"),
-    SleighParams: ("damping_u", "damping_omega"),
-}
-
-
-def _factor_range(name: str, value: object) -> tuple[float, float]:
-    low, high = checks.interval(name, value)
-    if low <= 0.0:
-        raise ParameterError(f"{name} must be a range of factors > 0, got ({low}, {high})")
-    return low, high
 
 
 class BodyRandomization(gymnasium.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
@@ -154,9 +123,9 @@ class BodyRandomization(gymnasium.Wrapper[np.ndarray, np.ndarray, np.ndarray, np
     times a factor drawn uniformly from its range, from ``env.np_random`` after the seed
     is applied: ``mass`` (m), ``inertia`` (I) and ``damping`` (each linear dissipation
     coefficient, drawn independently: c_u, c_v, c_omega on the swimmer, c_u, c_w on the
-    sleigh). Ranges are (low, high) factors, 0 < low <= high; (1, 1) keeps a parameter.
-    ``info`` reports the episode's values (``body_mass``, ``body_inertia``,
-    ``body_damping_u``, ...).
+    sleigh). Ranges are (low, high) factors, 0 < low <= high; (1, 1) keeps a parameter
+    (:class:`~kutta.envs.disturbances.RandomizationSettings`). ``info`` reports the
+    episode's values (``body_mass``, ``body_inertia``, ``body_damping_u``, ...).
     """
 
     def __init__(
@@ -173,13 +142,8 @@ class BodyRandomization(gymnasium.Wrapper[np.ndarray, np.ndarray, np.ndarray, np
             raise ParameterError("BodyRandomization needs a kutta Sleigh or Swimmer environment")
         self._backend = backend
         self.nominal = params
-        self.ranges = {
-            "mass": _factor_range("randomize.mass", mass),
-            "inertia": _factor_range("randomize.inertia", inertia),
-        }
-        damping_range = _factor_range("randomize.damping", damping)
-        for name in _DAMPINGS[type(params)]:
-            self.ranges[name] = damping_range
+        settings = RandomizationSettings(mass, inertia, damping)  # type: ignore[arg-type]
+        self.ranges = settings.ranges(params)
         self.params = params
 
     def reset(
@@ -188,12 +152,7 @@ class BodyRandomization(gymnasium.Wrapper[np.ndarray, np.ndarray, np.ndarray, np
         base = self.env.unwrapped
         if seed is not None:
             gymnasium.Env.reset(base, seed=seed)  # seeds np_random only
-        rng = base.np_random
-        values = {
-            name: getattr(self.nominal, name) * float(rng.uniform(low, high))
-            for name, (low, high) in self.ranges.items()
-        }
-        self.params = dataclasses.replace(self.nominal, **values)
+        self.params = randomized_body(self.nominal, self.ranges, base.np_random)
         self._backend.set_params(self.params)
         observation, info = self.env.reset(seed=None, options=options)
         return observation, self._report(info)
@@ -216,8 +175,6 @@ WRAPPERS: dict[str, type[gymnasium.Wrapper[Any, Any, Any, Any]]] = {
     "latency": ActionLatency,
     "noise": SensorNoise,
 }
-#: The keyword a bare value (not a mapping) sets, per wrapper name.
-_SHORTHAND = {"latency": "steps", "noise": "std"}
 
 
 def apply_wrappers(
@@ -227,36 +184,29 @@ def apply_wrappers(
 
     ``wrappers`` maps names of :data:`WRAPPERS` to their keyword arguments (a mapping), or
     to a bare value: the latency's ``steps``, the noise's ``std``; ``None`` or ``{}`` for
-    a wrapper's defaults. A sequence of names takes every default. They are stacked
-    randomisation innermost, then latency, then noise (what the agent sees), whatever the
-    order given.
+    a wrapper's defaults. A sequence of names takes every default; a
+    :class:`~kutta.envs.disturbances.WrapperSettings` is taken as it is
+    (:meth:`WrapperSettings.resolve`). They are stacked randomisation innermost, then
+    latency, then noise (what the agent sees), whatever the order given.
     """
-    if wrappers is None:
+    settings = WrapperSettings.resolve(wrappers)
+    if settings is None:
         return env
-    if isinstance(wrappers, Sequence) and not isinstance(wrappers, str):
-        wrappers = {name: None for name in wrappers}
-    if not isinstance(wrappers, Mapping):
-        raise ParameterError(
-            f"wrappers must map names ({', '.join(WRAPPERS)}) to settings, got {wrappers!r}"
-        )
-    unknown = sorted(str(name) for name in wrappers if name not in WRAPPERS)
-    if unknown:
-        raise ParameterError(f"unknown wrapper(s) {unknown}; allowed: {', '.join(WRAPPERS)}")
-    for name, wrapper in WRAPPERS.items():
-        if name not in wrappers:
-            continue
-        settings = wrappers[name]
-        if settings is None:
-            settings = {}
-        elif not isinstance(settings, Mapping):
-            if name not in _SHORTHAND:
-                raise ParameterError(f"wrappers.{name} must be a mapping, got {settings!r}")
-            settings = {_SHORTHAND[name]: settings}
-        try:
-            env = wrapper(env, **settings)
-        except TypeError as error:
-            raise ParameterError(f"wrappers.{name}: {error}") from None
+    if settings.randomize is not None:
+        randomize = settings.randomize
+        env = BodyRandomization(env, randomize.mass, randomize.inertia, randomize.damping)
+    if settings.latency is not None:
+        env = ActionLatency(env, settings.latency.steps)
+    if settings.noise is not None:
+        env = SensorNoise(env, settings.noise.std)
     return env
 
 
-__all__ = ["WRAPPERS", "ActionLatency", "BodyRandomization", "SensorNoise", "apply_wrappers"]
+__all__ = [
+    "NOISELESS",
+    "WRAPPERS",
+    "ActionLatency",
+    "BodyRandomization",
+    "SensorNoise",
+    "apply_wrappers",
+]
