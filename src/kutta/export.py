@@ -1,17 +1,20 @@
 """``kutta export``: a policy as a float32 ONNX model, a TorchScript file or C99 source.
 
-Every export maps the observation ``(u, omega, theta_e, u_t)`` [BL/s, rad/s, rad, BL/s] to
-the torque ``tau_m tanh(a / tau_m)`` (not the action in [-1, 1]), in float32:
+Every export maps the policy's observation (n numbers in its recorded layout,
+:attr:`kutta.Policy.observation_fields`: by default ``(u, omega, theta_e, u_t)`` [BL/s,
+rad/s, rad, BL/s], n = 4) to the torque ``tau_m tanh(a / tau_m)`` (not the action in
+[-1, 1]), in float32:
 
-* ``onnx``: input ``observation`` (B, 4) float32, output ``torque`` (B, 1) float32; the
+* ``onnx``: input ``observation`` (B, n) float32, output ``torque`` (B, 1) float32; the
   graph is written with ``onnx.helper`` (Gemm, Relu, Div, Tanh, Mul; opset 13), so no torch
   exporter is involved. The model's metadata ``kutta.policy`` holds the JSON of
   :meth:`kutta.Policy.metadata` (layout, units, ``tau_m``, ``dt``, training environment).
 * ``torchscript``: a scripted module, ``torch.jit.load`` runs it without kutta; the same
   JSON is its extra file ``kutta.policy``.
 * ``c``: ``NAME.c`` and ``NAME.h``, dependency-free C99: the weights as ``static const
-  float`` arrays and ``int kutta_policy(const float obs[4], float *torque)`` (0 on
-  success; no allocation; ``tanhf`` is the one libm call).
+  float`` arrays and ``int kutta_policy(const float obs[KUTTA_POLICY_INPUTS], float
+  *torque)``, the header defining ``KUTTA_POLICY_INPUTS`` = n (0 on success; no
+  allocation; ``tanhf`` is the one libm call).
 
 The exported numbers agree with the float64 policy to about 1e-6 tau_m over the whole
 observation box (``tests/unit/test_export.py`` holds them to 1e-4 tau_m).
@@ -30,7 +33,7 @@ import numpy as np
 import torch
 
 from kutta import checks
-from kutta.agents.networks import STATE_SIZE, MultiLayerPerceptron, layer_sizes
+from kutta.agents.networks import MultiLayerPerceptron, layer_sizes, state_size
 from kutta.errors import ParameterError
 from kutta.fileio import write_bytes, write_text
 from kutta.policy import METADATA_KEY, Policy
@@ -41,6 +44,17 @@ EXPORT_FORMATS = {"onnx": ".onnx", "torchscript": ".pt", "c": ".c"}
 ONNX_OPSET = 13
 #: ONNX IR version written (onnxruntime >= 1.10 reads it).
 ONNX_IR_VERSION = 8
+#: What each observation component is, for the C header's comment.
+C_DESCRIPTIONS = {
+    "u": "longitudinal speed [BL/s]",
+    "omega": "yaw rate [rad/s]",
+    "theta_e": "heading error wrap(theta_target - theta) [rad], in [-pi, pi]",
+    "u_t": "target speed [BL/s]",
+    "v": "sway speed of the centre of mass [BL/s]",
+    "force_x": "fluid force along the body's x axis [mass BL/s^2]",
+    "force_y": "fluid force along the body's y axis [mass BL/s^2]",
+    "moment": "fluid moment about the centre of mass [mass BL^2/s^2]",
+}
 
 
 def _weights(policy: Policy) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -102,7 +116,7 @@ def export_policy(policy: Policy, format_name: str, out: str | os.PathLike[str])
 
 
 def onnx_model(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray]]) -> bytes:
-    """The serialised float32 ONNX model: ``observation`` (B, 4) -> ``torque`` (B, 1)."""
+    """The serialised float32 ONNX model: ``observation`` (B, n) -> ``torque`` (B, 1)."""
     try:
         import onnx
         from onnx import TensorProto, helper, numpy_helper
@@ -133,10 +147,11 @@ def onnx_model(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray]]) -> b
         helper.make_node("Tanh", ["scaled"], ["action"]),
         helper.make_node("Mul", ["action", "torque_limit"], ["torque"]),
     ]
+    names = policy.observation_fields
     graph = helper.make_graph(
         nodes,
         "kutta_policy",
-        [helper.make_tensor_value_info("observation", TensorProto.FLOAT, ["batch", 4])],
+        [helper.make_tensor_value_info("observation", TensorProto.FLOAT, ["batch", len(names)])],
         [helper.make_tensor_value_info("torque", TensorProto.FLOAT, ["batch", 1])],
         initializers,
     )
@@ -144,7 +159,7 @@ def onnx_model(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray]]) -> b
         graph,
         producer_name="kutta",
         opset_imports=[helper.make_opsetid("", ONNX_OPSET)],
-        doc_string="kutta policy: observation (u, omega, theta_e, u_t) -> torque",
+        doc_string=f"kutta policy: observation ({', '.join(names)}) -> torque",
     )
     model.ir_version = ONNX_IR_VERSION
     helper.set_model_props(model, {METADATA_KEY: json.dumps(policy.metadata())})
@@ -153,8 +168,8 @@ def onnx_model(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray]]) -> b
 
 
 def torchscript_module(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray]]) -> bytes:
-    """The serialised TorchScript module: (B, 4) float32 observations -> (B, 1) torques."""
-    network = MultiLayerPerceptron(layer_sizes(STATE_SIZE))
+    """The serialised TorchScript module: (B, n) float32 observations -> (B, 1) torques."""
+    network = MultiLayerPerceptron(layer_sizes(state_size(policy.observation_fields)))
     linear = [m for m in network.layers if isinstance(m, torch.nn.Linear)]
     with torch.no_grad():
         for dense, (weight, bias) in zip(linear, layers, strict=True):
@@ -171,7 +186,7 @@ def torchscript_module(policy: Policy, layers: list[tuple[np.ndarray, np.ndarray
 
 
 class TorqueModule(torch.nn.Module):
-    """observation (B, 4) float32 -> torque ``tau_m tanh(a / tau_m)`` (B, 1) float32."""
+    """observation (B, n) float32 -> torque ``tau_m tanh(a / tau_m)`` (B, 1) float32."""
 
     def __init__(self, layers: torch.nn.Module, torque_limit: float) -> None:
         super().__init__()
@@ -179,7 +194,7 @@ class TorqueModule(torch.nn.Module):
         self.torque_limit = float(torque_limit)
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
-        """(B, 4) float32 -> (B, 1) float32 torques."""
+        """(B, n) float32 -> (B, 1) float32 torques."""
         raw = self.layers(observation)
         return self.torque_limit * torch.tanh(raw / self.torque_limit)
 
@@ -208,6 +223,12 @@ def c_source(
         if environment is None
         else f"the {environment['backend']} with {json.dumps(environment['params'])}"
     )
+    if environment is not None and environment.get("wrappers"):
+        trained += f",\n * disturbed by {json.dumps(environment['wrappers'])}"
+    names = policy.observation_fields
+    inputs = "\n".join(
+        f" * obs[{index}] = {name:<8} {C_DESCRIPTIONS[name]}" for index, name in enumerate(names)
+    )
     guard = "KUTTA_POLICY_H"
     width = max(w.shape[0] for w, _ in layers)
     header = f"""\
@@ -216,10 +237,7 @@ def c_source(
  * Source: {policy.source}
  * Trained on {trained}.
  *
- * obs[0] = u        longitudinal speed [BL/s]
- * obs[1] = omega    yaw rate [rad/s]
- * obs[2] = theta_e  heading error wrap(theta_target - theta) [rad], in [-pi, pi]
- * obs[3] = u_t      target speed [BL/s]
+{inputs}
  *
  * *torque = tau_m * tanh(a / tau_m), a the network's raw output; |*torque| <= tau_m.
  * Hold it for KUTTA_POLICY_DT seconds (the control interval of the training).
@@ -229,7 +247,8 @@ def c_source(
 #ifndef {guard}
 #define {guard}
 
-#define KUTTA_POLICY_OBSERVATION_SIZE 4
+#define KUTTA_POLICY_INPUTS {len(names)}
+#define KUTTA_POLICY_OBSERVATION_SIZE KUTTA_POLICY_INPUTS /* its earlier name */
 #define KUTTA_POLICY_TORQUE_LIMIT {_c_float(policy.torque_limit)}
 #define KUTTA_POLICY_DT {_c_float(policy.dt)}
 
@@ -237,7 +256,7 @@ def c_source(
 extern "C" {{
 #endif
 
-int kutta_policy(const float obs[4], float *torque);
+int kutta_policy(const float obs[KUTTA_POLICY_INPUTS], float *torque);
 
 #ifdef __cplusplus
 }}
@@ -282,7 +301,7 @@ static void kutta_dense(const float *w, const float *b, int n_in, int n_out,
     }}
 }}
 
-int kutta_policy(const float obs[4], float *torque)
+int kutta_policy(const float obs[KUTTA_POLICY_INPUTS], float *torque)
 {{
     float kutta_a[{width}];
     float kutta_b[{width}];
@@ -291,7 +310,7 @@ int kutta_policy(const float obs[4], float *torque)
     if (obs == 0 || torque == 0) {{
         return -1;
     }}
-    for (k = 0; k < KUTTA_POLICY_OBSERVATION_SIZE; ++k) {{
+    for (k = 0; k < KUTTA_POLICY_INPUTS; ++k) {{
         if (!isfinite(obs[k])) {{
             *torque = 0.0f;
             return -2;

@@ -6,9 +6,11 @@ array([0.81...])
 
 :meth:`Policy.load` takes a checkpoint directory (``RUN/checkpoints/best``) or a file that
 ``kutta export`` wrote (``.onnx``, run with onnxruntime; ``.pt``, TorchScript). The
-observation is the environment's (:mod:`kutta.envs.task`): ``(u, omega, theta_e, u_t)`` in
-BL/s, rad/s, rad, BL/s, shape (4,) or (B, 4); the action is ``tanh(a / tau_m)`` in [-1, 1]
-(what ``kutta/Sleigh-v0`` and ``kutta/Swimmer-v0`` take) and the torque ``tau_m`` times it.
+observation is the training environment's (:mod:`kutta.envs.task`), as the policy records
+it (:attr:`Policy.observation_fields`): by default ``(u, omega, theta_e, u_t)`` in BL/s,
+rad/s, rad, BL/s, shape (4,) or (B, 4); with extras, e.g. ``(u, omega, theta_e, u_t, v)``,
+shape (5,) or (B, 5). The action is ``tanh(a / tau_m)`` in [-1, 1] (what
+``kutta/Sleigh-v0`` and ``kutta/Swimmer-v0`` take) and the torque ``tau_m`` times it.
 
 A checkpoint's policy runs the float64 forward pass of the rollouts
 (:func:`kutta.agents.networks.numpy_forward`), so its actions are the training's bit for
@@ -28,22 +30,27 @@ import numpy as np
 
 from kutta.agents.checkpoint import load_checkpoint
 from kutta.agents.networks import (
-    STATE_SIZE,
     StateDict,
     attenuate,
     flatten,
     layer_sizes,
     numpy_forward,
     raw_to_env_action,
+    state_size,
 )
 from kutta.agents.policy_record import (
-    OBSERVATION_UNITS,
     PolicyRecord,
     read_policy_record,
     record_of,
+    units_of,
 )
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.task import DEFAULT_TASK, OBSERVATION_FIELDS, OBSERVATION_HIGH, OBSERVATION_LOW
+from kutta.envs.task import (
+    DEFAULT_TASK,
+    OBSERVATION_FIELDS,
+    observation_bounds,
+    validate_observations,
+)
 from kutta.errors import ParameterError
 
 #: Suffixes of the exported files :meth:`Policy.load` reads, by format.
@@ -58,8 +65,8 @@ class Policy:
     Build one with :meth:`load` (or :meth:`from_actor` from a state dict).
 
     Args:
-        torque: (B, 4) float64 observations -> (B, 1) float64 torques.
-        record: ``tau_m``, ``dt`` and the training environment.
+        torque: (B, n) float64 observations -> (B, 1) float64 torques.
+        record: ``tau_m``, ``dt``, the observation layout and the training environment.
         source: where the policy came from (for messages).
         actor: the actor's weights, when the policy holds them (a checkpoint).
     """
@@ -85,16 +92,32 @@ class Policy:
         dt: float = DEFAULT_TASK.dt,
         environment: EnvironmentSpec | None = None,
         source: str = "actor",
+        observations: tuple[str, ...] | None = None,
     ) -> Policy:
-        """The policy of an actor's state dict (``Actor.numpy_state()``)."""
-        record = PolicyRecord(torque_limit, dt, environment)
-        if environment is not None:
-            record = PolicyRecord(environment.torque_limit, environment.dt, environment)
-        layers = flatten(actor)
-        if tuple(layers.sizes) != layer_sizes(STATE_SIZE):
+        """The policy of an actor's state dict (``Actor.numpy_state()``).
+
+        ``observations``: the actor's input layout; by default the environment's, else
+        the paper's four. The actor's layer sizes must fit it.
+        """
+        names = validate_observations(
+            observations
+            if observations is not None
+            else (environment.task.observations if environment is not None else OBSERVATION_FIELDS)
+        )
+        if environment is not None and environment.task.observations != names:
             raise ParameterError(
-                f"{source}: the actor's layer sizes must be {layer_sizes(STATE_SIZE)}, "
-                f"got {tuple(int(s) for s in layers.sizes)}"
+                f"{source}: observations {list(names)} differ from the environment's "
+                f"{list(environment.task.observations)}"
+            )
+        record = PolicyRecord(torque_limit, dt, environment, names)
+        if environment is not None:
+            record = PolicyRecord(environment.torque_limit, environment.dt, environment, names)
+        layers = flatten(actor)
+        expected = layer_sizes(state_size(names))
+        if tuple(layers.sizes) != expected:
+            raise ParameterError(
+                f"{source}: the actor's layer sizes must be {expected} for the observation "
+                f"{list(names)}, got {tuple(int(s) for s in layers.sizes)}"
             )
         limit = record.torque_limit
 
@@ -125,6 +148,7 @@ class Policy:
                 record.dt,
                 record.environment,
                 str(source),
+                record.observations,
             )
         if not source.exists():
             raise ParameterError(f"policy {str(source)!r} does not exist")
@@ -141,8 +165,8 @@ class Policy:
     # -- running ------------------------------------------------------------------------
 
     def __call__(self, observation: Any) -> np.ndarray:
-        """The action ``tanh(a / tau_m)`` in [-1, 1]: (4,) -> (1,), (B, 4) -> (B, 1)."""
-        rows, single = _observations(observation, self.source)
+        """The action ``tanh(a / tau_m)`` in [-1, 1]: (n,) -> (1,), (B, n) -> (B, 1)."""
+        rows, single = self._rows(observation)
         if self._layers is not None:  # the rollouts' arithmetic, bit for bit
             action = raw_to_env_action(numpy_forward(self._layers, rows), self.torque_limit)
         else:
@@ -150,8 +174,8 @@ class Policy:
         return np.asarray(action[0] if single else action)
 
     def torque(self, observation: Any) -> np.ndarray:
-        """The torque ``tau_m tanh(a / tau_m)``: (4,) -> (1,), (B, 4) -> (B, 1)."""
-        rows, single = _observations(observation, self.source)
+        """The torque ``tau_m tanh(a / tau_m)``: (n,) -> (1,), (B, n) -> (B, 1)."""
+        rows, single = self._rows(observation)
         torque = np.clip(self._torque(rows), -self.torque_limit, self.torque_limit)
         return np.asarray(torque[0] if single else torque)
 
@@ -159,31 +183,35 @@ class Policy:
         """The actor's raw output ``a`` before the attenuation (checkpoint policies only)."""
         if self._layers is None:
             raise ParameterError(f"{self.source} is an exported policy: it gives torques only")
-        rows, single = _observations(observation, self.source)
+        rows, single = self._rows(observation)
         raw = numpy_forward(self._layers, rows)
         return raw[0] if single else raw
+
+    def _rows(self, observation: Any) -> tuple[np.ndarray, bool]:
+        return _observations(observation, self.source, self.observation_fields)
 
     # -- what it is -----------------------------------------------------------------------
 
     @property
     def observation_fields(self) -> tuple[str, ...]:
-        """``("u", "omega", "theta_e", "u_t")``: the observation's entries in order."""
-        return OBSERVATION_FIELDS
+        """The observation's entries in order: ``("u", "omega", "theta_e", "u_t")`` for the
+        paper's layout, the training environment's otherwise."""
+        return self._record.observations
 
     @property
     def observation_units(self) -> tuple[str, ...]:
-        """``("BL/s", "rad/s", "rad", "BL/s")``."""
-        return OBSERVATION_UNITS
+        """Their units: ``("BL/s", "rad/s", "rad", "BL/s")`` for the paper's layout."""
+        return units_of(self.observation_fields)
 
     @property
     def observation_low(self) -> np.ndarray:
         """Lower corner of the environment's observation box (float32, a copy)."""
-        return OBSERVATION_LOW.copy()
+        return observation_bounds(self.observation_fields)[0].copy()
 
     @property
     def observation_high(self) -> np.ndarray:
         """Upper corner of the environment's observation box (float32, a copy)."""
-        return OBSERVATION_HIGH.copy()
+        return observation_bounds(self.observation_fields)[1].copy()
 
     @property
     def torque_limit(self) -> float:
@@ -208,7 +236,7 @@ class Policy:
     def metadata(self) -> dict[str, Any]:
         """What an exported file records: layout, units, ``tau_m``, ``dt``, environment."""
         return {
-            **record_of(self.torque_limit, self.dt, self.environment),
+            **record_of(self.torque_limit, self.dt, self.environment, self.observation_fields),
             "output": "torque = tau_m * tanh(a / tau_m), shape (B, 1), float32",
             "source": self.source,
         }
@@ -221,21 +249,23 @@ class Policy:
         )
 
 
-def _observations(observation: Any, source: str) -> tuple[np.ndarray, bool]:
-    """(B, 4) float64 rows of ``observation`` and whether it was a single (4,) row."""
+def _observations(observation: Any, source: str, names: tuple[str, ...]) -> tuple[np.ndarray, bool]:
+    """(B, n) float64 rows of ``observation`` and whether it was a single (n,) row; n is the
+    number of the layout's components ``names``."""
+    size = len(names)
     try:
         rows = np.asarray(observation, dtype=np.float64)
     except (TypeError, ValueError):
         raise ParameterError(
-            f"{source}: an observation must be numbers (u, omega, theta_e, u_t), "
-            f"got {observation!r}"
+            f"{source}: an observation must be numbers ({', '.join(names)}), got {observation!r}"
         ) from None
     single = rows.ndim == 1
     if single:
         rows = rows.reshape(1, -1)
-    if rows.ndim != 2 or rows.shape[1] != STATE_SIZE:
+    if rows.ndim != 2 or rows.shape[1] != size:
         raise ParameterError(
-            f"{source}: an observation must have shape (4,) or (B, 4), got {np.shape(observation)}"
+            f"{source}: an observation ({', '.join(names)}) must have shape ({size},) or "
+            f"(B, {size}), got {np.shape(observation)}"
         )
     if not np.all(np.isfinite(rows)):
         raise ParameterError(f"{source}: an observation must be finite, got {observation!r}")

@@ -5,15 +5,19 @@ Each transition is ``(s, a, r, s_next, terminated)`` (the paper stores ``(s, r, 
 =================  ===========  =============================================
 array              shape        content
 =================  ===========  =============================================
-``states``         (C, 4) f32   ``s = (u, omega, theta_e, u_t)``, as observed
-``actions``        (C, 1) f64   raw actor-output action ``a`` that was applied
+``states``         (C, n) f32   ``s``: the observation as the actor saw it
+                                (``(u, omega, theta_e, u_t)`` by default)
+``actions``        (C, 1) f64   raw actor-output action ``a`` the actor chose
 ``rewards``        (C,) f64     eq. (13) reward of the step
-``next_states``    (C, 4) f32   ``s+1``
+``next_states``    (C, n) f32   ``s+1``
 ``terminated``     (C,) bool    a true terminal state (never, for kutta's envs)
 =================  ===========  =============================================
 
-Time-limit truncation is not stored: the critic bootstraps through it (eq. 15).
-When full, the oldest transitions are overwritten first.
+n is the size of the task's observation (:attr:`ReplayBuffer.state_size`). With sensor
+noise the states are the noisy readings (what a robot knows), and with an actuation
+latency the action is the one chosen at the step, not the one applied (the body receives
+it ``steps`` steps later). Time-limit truncation is not stored: the critic bootstraps
+through it (eq. 15). When full, the oldest transitions are overwritten first.
 """
 
 from __future__ import annotations
@@ -31,14 +35,18 @@ _FIELDS = ("states", "actions", "rewards", "next_states", "terminated")
 
 
 class ReplayBuffer:
-    """FIFO ring buffer of transitions in preallocated numpy arrays."""
+    """FIFO ring buffer of transitions in preallocated numpy arrays.
 
-    def __init__(self, capacity: int = PAPER_CAPACITY) -> None:
+    ``state_size``: n, the size of a state (the paper's 4 by default).
+    """
+
+    def __init__(self, capacity: int = PAPER_CAPACITY, state_size: int = STATE_SIZE) -> None:
         self.capacity = checks.positive_int("buffer capacity", capacity)
-        self.states = np.zeros((self.capacity, STATE_SIZE), dtype=np.float32)
+        self.state_size = checks.positive_int("buffer state size", state_size)
+        self.states = np.zeros((self.capacity, self.state_size), dtype=np.float32)
         self.actions = np.zeros((self.capacity, ACTION_SIZE), dtype=np.float64)
         self.rewards = np.zeros(self.capacity, dtype=np.float64)
-        self.next_states = np.zeros((self.capacity, STATE_SIZE), dtype=np.float32)
+        self.next_states = np.zeros((self.capacity, self.state_size), dtype=np.float32)
         self.terminated = np.zeros(self.capacity, dtype=bool)
         #: Index the next transition is written to.
         self.position = 0
@@ -56,12 +64,12 @@ class ReplayBuffer:
         next_states: np.ndarray,
         terminated: np.ndarray,
     ) -> None:
-        """Append N transitions: (N, 4), (N, 1), (N,), (N, 4), (N,) arrays, oldest first."""
+        """Append N transitions: (N, n), (N, 1), (N,), (N, n), (N,) arrays, oldest first."""
         count = len(rewards)
         shapes = {
-            "states": (np.shape(states), (count, STATE_SIZE)),
+            "states": (np.shape(states), (count, self.state_size)),
             "actions": (np.shape(actions), (count, ACTION_SIZE)),
-            "next_states": (np.shape(next_states), (count, STATE_SIZE)),
+            "next_states": (np.shape(next_states), (count, self.state_size)),
             "terminated": (np.shape(terminated), (count,)),
         }
         for name, (got, want) in shapes.items():
@@ -106,11 +114,15 @@ class ReplayBuffer:
 
     @classmethod
     def from_state_arrays(cls, arrays: dict[str, np.ndarray]) -> ReplayBuffer:
-        """Rebuild a buffer saved by :meth:`state_arrays` (slot for slot)."""
+        """Rebuild a buffer saved by :meth:`state_arrays` (slot for slot); the state size is
+        that of the saved states."""
         missing = sorted((set(_FIELDS) | {"position", "capacity"}) - set(arrays))
         if missing:
             raise ParameterError(f"replay buffer file lacks the array(s) {missing}")
-        buffer = cls(int(arrays["capacity"]))
+        states = np.asarray(arrays["states"])
+        if states.ndim != 2 or states.shape[1] < 1:
+            raise ParameterError(f"replay buffer states must be (N, n), got {states.shape}")
+        buffer = cls(int(arrays["capacity"]), int(states.shape[1]))
         size = len(arrays["rewards"])
         if size > buffer.capacity:
             raise ParameterError(f"replay buffer holds {size} > capacity {buffer.capacity}")

@@ -38,7 +38,7 @@ import torch
 
 from kutta.agents.buffer import ReplayBuffer
 from kutta.agents.fitting import AdamState
-from kutta.agents.networks import StateDict
+from kutta.agents.networks import STATE_SIZE, StateDict
 from kutta.errors import ParameterError
 from kutta.fileio import load_npz, read_json_object, save_npz, write_json
 
@@ -142,7 +142,8 @@ def load_checkpoint(directory: str | os.PathLike[str]) -> Checkpoint:
     for key, value in load_npz(source / "weights.npz").items():
         role, _, name = key.partition(".")
         networks.setdefault(role, {})[name] = value
-    _check_networks(source / "weights.npz", networks)
+    inputs = _recorded_inputs(state, source)
+    _check_networks(source / "weights.npz", networks, inputs)
     optimizers: dict[str, AdamState] = {}
     if (source / "optimizer.npz").is_file():
         moments = load_npz(source / "optimizer.npz")
@@ -161,6 +162,11 @@ def load_checkpoint(directory: str | os.PathLike[str]) -> Checkpoint:
             buffer = ReplayBuffer.from_state_arrays(load_npz(source / "buffer.npz"))
         except (TypeError, ValueError, IndexError) as error:
             raise ParameterError(f"{source / 'buffer.npz'} does not fit: {error}") from None
+        if buffer.state_size != inputs:
+            raise ParameterError(
+                f"{source / 'buffer.npz'} does not fit: its states hold {buffer.state_size} "
+                f"numbers, the checkpoint's observation {inputs}"
+            )
     torch_rng = (
         load_npz(source / "rng.npz").get("torch") if (source / "rng.npz").is_file() else None
     )
@@ -173,11 +179,27 @@ def _vector(array: np.ndarray) -> np.ndarray:
     return np.asarray(array, dtype=np.float64)
 
 
-def _check_networks(path: Path, networks: dict[str, StateDict]) -> None:
-    """ParameterError naming ``path`` unless each network's arrays fit kutta's Actor/Critic."""
+def _recorded_inputs(state: dict[str, Any], source: Path) -> int:
+    """The state size of the checkpoint's networks: the length of the observation its
+    ``policy`` entry records (the paper's 4 for a checkpoint that records none)."""
+    entry = state.get("policy")
+    observation = entry.get("observation") if isinstance(entry, dict) else None
+    if observation is None:
+        return STATE_SIZE
+    if not isinstance(observation, list) or not observation:
+        raise ParameterError(
+            f"{source / 'state.json'}: the policy's observation must be a non-empty list of "
+            f"names, got {observation!r}"
+        )
+    return len(observation)
+
+
+def _check_networks(path: Path, networks: dict[str, StateDict], inputs: int) -> None:
+    """ParameterError naming ``path`` unless each network's arrays fit kutta's Actor/Critic
+    of ``inputs`` state inputs (the recorded observation's size)."""
     from kutta.agents.networks import Actor, Critic
 
-    expected = {"actor": Actor().numpy_state(), "critic": Critic().numpy_state()}
+    expected = {"actor": Actor(inputs).numpy_state(), "critic": Critic(inputs).numpy_state()}
     for role, state in networks.items():
         shapes = expected.get(role.removeprefix("best_"))
         if shapes is None:

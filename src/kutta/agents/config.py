@@ -26,10 +26,16 @@ from kutta.agents.curriculum import Curriculum, HeadingCurriculum
 from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.pretrain import PretrainSettings
+from kutta.envs.disturbances import WrapperSettings
 from kutta.envs.spec import BACKENDS, EnvironmentSpec
-from kutta.envs.task import OBSERVATION_FIELDS, TARGET_SPEED_MAX, TaskConfig
+from kutta.envs.task import (
+    OBSERVATION_FIELDS,
+    TARGET_SPEED_MAX,
+    TaskConfig,
+    validate_observations,
+)
 from kutta.errors import ParameterError
-from kutta.fileio import read_toml
+from kutta.fileio import read_json_object, read_toml
 from kutta.sleigh import DEFAULT_SUBSTEPS
 
 #: Names of the stages ``kutta train`` runs.
@@ -61,10 +67,17 @@ class EnvironmentConfig:
             ``heading_squared``, ``heading_absolute``); empty: the paper's.
         current: an ambient water current (``velocity = [U_x, U_y]`` [BL/s],
             ``speed_amplitude``, ``direction_amplitude``, ``period``); empty: still water.
+        observations: the observation's components in order (docs/environments.md): the
+            paper's ``u, omega, theta_e, u_t`` by default, any of them and the backend's
+            extras (``v`` on both; ``force_x``, ``force_y``, ``moment`` on the swimmer).
+            The actor and critic read this many inputs.
+        wrappers: the disturbances of every training episode by wrapper name
+            (``noise``, ``latency``, ``randomize``, with the keywords of
+            :func:`kutta.envs.wrappers.apply_wrappers`); empty: none (the paper's). Held
+            with every setting filled in (the resolved configuration shows the defaults).
         swimmer: extra keyword arguments of ``kutta/Swimmer-v0`` (``params``, ``foil``,
-            ``panels``, ``substeps``, ``current``, ``reward``, ``u_target_range``, ...;
-            docs/environments.md). ``observations`` other than the paper's and
-            ``wrappers`` are refused: the trainer cannot use them.
+            ``panels``, ``substeps``, ``current``, ``reward``, ``u_target_range``,
+            ``observations``, ``wrappers``, ...; docs/environments.md).
     """
 
     backend: str = "sleigh"
@@ -75,6 +88,8 @@ class EnvironmentConfig:
     substeps: int = DEFAULT_SUBSTEPS
     reward: Mapping[str, Any] = field(default_factory=dict)
     current: Mapping[str, Any] = field(default_factory=dict)
+    observations: tuple[str, ...] = OBSERVATION_FIELDS
+    wrappers: Mapping[str, Any] = field(default_factory=dict)
     swimmer: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -87,23 +102,46 @@ class EnvironmentConfig:
                 self, name, checks.positive(f"environment.{name}", getattr(self, name))
             )
         checks.positive_int("environment.substeps", self.substeps)
+        try:
+            observations = validate_observations(self.observations)
+        except ParameterError as error:
+            raise ParameterError(f"environment.observations: {error}") from None
+        try:
+            wrappers = WrapperSettings.resolve(dict(self.wrappers))
+        except ParameterError as error:  # the message names wrappers.<name>.<key> or not
+            named = str(error).startswith("wrappers")
+            where = "environment." if named else "environment.wrappers: "
+            raise ParameterError(f"{where}{error}") from None
+        object.__setattr__(self, "observations", observations)
+        object.__setattr__(self, "wrappers", {} if wrappers is None else wrappers.as_dict())
 
     def spec(self) -> EnvironmentSpec:
         """The typed :class:`~kutta.envs.spec.EnvironmentSpec` of this environment.
 
         The sleigh preset or parameter file is read here, once; the ``swimmer`` table's
         keyword arguments (``params``, ``foil``, ``panels``, ``substeps``, task settings)
-        take precedence over the shared task settings.
+        take precedence over the shared task settings, but may not contradict
+        ``observations`` or ``wrappers`` given beside them.
         """
         task: dict[str, Any] = {
             "dt": self.dt,
             "episode_seconds": self.episode_seconds,
             "torque_limit": self.torque_limit,
+            "observations": self.observations,
         }
         if self.reward:
             task["reward"] = dict(self.reward)
         if self.current:
             task["current"] = dict(self.current)
+        if self.wrappers:
+            task["wrappers"] = dict(self.wrappers)
+        for key, default in (("observations", OBSERVATION_FIELDS), ("wrappers", {})):
+            own, theirs = getattr(self, key), self.swimmer.get(key)
+            if self.backend == "swimmer" and theirs is not None and own != default:
+                raise ParameterError(
+                    f"{key} is given twice, in [environment] and in [environment.swimmer]: "
+                    "give it in one of them"
+                )
         if self.backend == "sleigh":
             return EnvironmentSpec.sleigh(self.sleigh_params, self.substeps, **task)
         return EnvironmentSpec.swimmer(**{**task, **self.swimmer})
@@ -201,12 +239,23 @@ class TrainConfig:
         object.__setattr__(self, "evaluation_targets", targets)
 
 
+def recorded_observation(state: Mapping[str, Any]) -> tuple[str, ...]:
+    """The observation layout a checkpoint's ``state.json`` records (its ``policy`` entry);
+    the paper's for a checkpoint that records none."""
+    entry = state.get("policy")
+    observation = entry.get("observation") if isinstance(entry, Mapping) else None
+    if isinstance(observation, list):
+        return tuple(str(name) for name in observation)
+    return OBSERVATION_FIELDS
+
+
 def check_resolved(config: TrainConfig) -> None:
     """Check what a run will use before it writes anything, naming the config key.
 
     Beyond each field's own check: the environment can be built (the sleigh's parameter
-    file, the swimmer table's keys and values), every target speed lies in the task's
-    range, and a checkpoint to start from exists.
+    file, the swimmer table's keys and values, observations the backend offers, wrappers
+    that fit the observation), every target speed lies in the task's range, and a
+    checkpoint to start from exists and reads the run's observation layout.
 
     Raises:
         ParameterError: naming the key, the value and what is allowed.
@@ -216,12 +265,6 @@ def check_resolved(config: TrainConfig) -> None:
         spec = config.environment.spec()
     except ParameterError as error:
         raise ParameterError(f"[{table}] {error}") from None
-    if spec.task.observations != OBSERVATION_FIELDS:
-        raise ParameterError(
-            f"[{table}] observations = {list(spec.task.observations)}: kutta train's actor "
-            f"and critic read the paper's observation {list(OBSERVATION_FIELDS)} only; "
-            "extra observations are for your own agents through gymnasium.make"
-        )
     for key, values in (
         ("evaluation_targets", config.evaluation_targets),
         ("pretrain.u_target", (config.pretrain.u_target,)),
@@ -237,6 +280,13 @@ def check_resolved(config: TrainConfig) -> None:
             raise ParameterError(
                 f"init.checkpoint: {where} is not a checkpoint (a directory with weights.npz "
                 "and state.json, e.g. RUN/checkpoints/best)"
+            )
+        layout = recorded_observation(read_json_object(where / "state.json", "checkpoint state"))
+        if layout != spec.task.observations:
+            raise ParameterError(
+                f"init.checkpoint: {where} holds networks of the observation {list(layout)}, "
+                f"this run's environment observes {list(spec.task.observations)} "
+                "(environment.observations): they must be the same"
             )
 
 

@@ -37,7 +37,7 @@ from kutta.agents.fitting import (
     fit,
     input_gradient,
 )
-from kutta.agents.networks import STATE_SIZE, Actor, Critic, MultiLayerPerceptron
+from kutta.agents.networks import Actor, Critic, MultiLayerPerceptron
 from kutta.errors import ParameterError
 
 #: Ways of computing dQ/da in eq. (16).
@@ -135,7 +135,7 @@ def critic_targets(
 ) -> np.ndarray:
     """Eq. (15): (N, 1) float64 ``r + gamma (1 - terminated) Q(s+1, mu(s+1))``.
 
-    ``batch`` holds (N,) rewards, (N, 4) next_states and (N,) bool terminated. The
+    ``batch`` holds (N,) rewards, (N, n) next_states and (N,) bool terminated. The
     bootstrap ``Q(s+1, mu(s+1))`` is evaluated in ``precision`` (then widened).
     """
     dtype = dtype_of(precision)
@@ -156,18 +156,26 @@ def action_gradient(
     step: float = 1e-5,
     precision: str = "float64",
 ) -> np.ndarray:
-    """dQ/da at (N, 4) states and (N, 1) raw actions, as (N, 1) float64.
+    """dQ/da at (N, n) states and (N, 1) raw actions, as (N, 1) float64.
 
     ``method`` is ``"autograd"`` (the critic's exact backward pass to its action input,
     :func:`~kutta.agents.fitting.input_gradient`, in ``precision``; the same numbers as
     torch autograd to round-off) or ``"finite-difference"`` (eq. 17 with ``da = step``;
     always float64, since float32 round-off of Q over ``2 da`` would swamp the gradient).
+    The critic's input is ``(s, a)``: the action's column is the one after the n state
+    columns.
     """
+    size = np.shape(states)[1]
+    if critic.sizes[0] != size + np.shape(actions)[1]:
+        raise ParameterError(
+            f"the critic reads {critic.sizes[0]} inputs, not {size} state and "
+            f"{np.shape(actions)[1]} action column(s)"
+        )
     if method == "autograd":
         dtype = dtype_of(precision)
         inputs = np.concatenate([_rows(states, dtype), _rows(actions, dtype)], axis=1)
         gradient = input_gradient(_flat(critic, dtype), _sizes(critic), inputs)
-        return gradient[:, STATE_SIZE:].astype(np.float64)
+        return gradient[:, size:].astype(np.float64)
     if method == "finite-difference":
         parameters, sizes = _flat(critic, np.float64), _sizes(critic)
         s, a = _rows(states, np.float64), _rows(actions, np.float64)
@@ -187,7 +195,7 @@ def actor_targets(
     step: float,
     precision: str = "float64",
 ) -> np.ndarray:
-    """Eq. (16): (N, 1) float64 ``mu(s) + alpha dQ/da(s, mu(s))`` at (N, 4) states.
+    """Eq. (16): (N, 1) float64 ``mu(s) + alpha dQ/da(s, mu(s))`` at (N, n) states.
 
     ``mu(s)`` is evaluated in ``precision``; dQ/da as :func:`action_gradient` says.
     """

@@ -296,7 +296,8 @@ def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) ->
     """(N, sizes[0]): the gradient of each row's summed outputs with respect to its inputs.
 
     The backward pass of :func:`batch_forward` (same dtype rules), down to the inputs only:
-    for the critic, column 4 is eq. (16)'s dQ/da. ReLU'(0) is taken as 0, as torch does.
+    for the critic, the last column (its action input) is eq. (16)'s dQ/da. ReLU'(0) is
+    taken as 0, as torch does.
     """
     offsets = _layer_offsets(sizes)
     count, layers = inputs.shape[0], sizes.size - 1

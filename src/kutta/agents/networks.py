@@ -7,11 +7,16 @@ Both are dense networks of 5 hidden layers of 40 ReLU units and one linear outpu
   ``tau = tau_m tanh(a / tau_m)`` with ``tau_m = 4``; the environment's action in [-1, 1]
   is ``tau / tau_m = tanh(a / tau_m)`` (deviations 6);
 * the critic maps ``(s, a)``, five inputs, to ``Q(s, a)``. Its action input is the actor's
-  raw output ``a`` (the units of eq. 16's ``mu + alpha dQ/da``), not the env action.
+  raw output ``a`` (the units of eq. 16's ``mu + alpha dQ/da``), not the env action, and
+  comes last.
+
+The state is the task's observation: the paper's four components by default
+(:data:`STATE_SIZE`), or any layout of ``TaskConfig.observations`` (n components: the
+actor has n inputs, the critic n + 1; :func:`state_size`).
 
 The canonical networks are float64 ``torch.nn.Module`` objects; what the replay buffer,
 the rollout layer and checkpoints exchange is their state dict of named numpy arrays
-(``layers.0.weight`` (40, 4), ``layers.0.bias`` (40,), ..., ``layers.10.weight`` (1, 40)).
+(``layers.0.weight`` (40, n), ``layers.0.bias`` (40,), ..., ``layers.10.weight`` (1, 40)).
 Weights start Glorot-uniform and biases zero (the Keras ``Dense`` default the paper used).
 """
 
@@ -30,7 +35,7 @@ from kutta import checks
 from kutta.envs.task import DEFAULT_TASK
 from kutta.errors import ParameterError
 
-#: Size of the state ``(u, omega, theta_e, u_t)``.
+#: Size of the paper's state ``(u, omega, theta_e, u_t)``, the default observation.
 STATE_SIZE = 4
 #: Size of the action (the raw actor output ``a``).
 ACTION_SIZE = 1
@@ -46,6 +51,11 @@ StateDict = dict[str, np.ndarray]
 def layer_sizes(input_size: int) -> tuple[int, ...]:
     """``(input, 40, 40, 40, 40, 40, 1)``: the widths of the paper's networks."""
     return (input_size, *([HIDDEN_WIDTH] * HIDDEN_LAYERS), 1)
+
+
+def state_size(observations: tuple[str, ...]) -> int:
+    """The actor's input count for an observation of the components ``observations``."""
+    return len(observations)
 
 
 class MultiLayerPerceptron(nn.Module):
@@ -111,20 +121,32 @@ class MultiLayerPerceptron(nn.Module):
 
 
 class Actor(MultiLayerPerceptron):
-    """``mu(s)``: (N, 4) states -> (N, 1) raw outputs ``a`` (actor-output units)."""
+    """``mu(s)``: (N, n) states -> (N, 1) raw outputs ``a`` (actor-output units).
 
-    def __init__(self) -> None:
-        super().__init__(layer_sizes(STATE_SIZE))
+    ``inputs``: n, the observation's size (the paper's 4 by default).
+    """
+
+    def __init__(self, inputs: int = STATE_SIZE) -> None:
+        super().__init__(layer_sizes(checks.positive_int("actor inputs", inputs)))
+        #: n, the size of the state it reads.
+        self.state_size = int(inputs)
 
 
 class Critic(MultiLayerPerceptron):
-    """``Q(s, a)``: (N, 4) states and (N, 1) raw actions -> (N, 1) values."""
+    """``Q(s, a)``: (N, n) states and (N, 1) raw actions -> (N, 1) values.
 
-    def __init__(self) -> None:
-        super().__init__(layer_sizes(STATE_SIZE + ACTION_SIZE))
+    ``state_size``: n, the observation's size (the paper's 4 by default); the critic's
+    input is ``(s, a)``, n + 1 numbers, the action last.
+    """
+
+    def __init__(self, state_size: int = STATE_SIZE) -> None:
+        size = checks.positive_int("critic state size", state_size)
+        super().__init__(layer_sizes(size + ACTION_SIZE))
+        #: n, the size of the state it reads beside the action.
+        self.state_size = size
 
     def value(self, states: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
-        """Q of (N, 4) states and (N, 1) raw actions, (N, 1) float64."""
+        """Q of (N, n) states and (N, 1) raw actions, (N, 1) float64."""
         return self.forward(torch.cat([states, actions], dim=1))
 
 

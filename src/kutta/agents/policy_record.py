@@ -12,12 +12,19 @@ would not find)::
       "torque_limit": 4.0,          # tau_m: torque = tau_m tanh(a / tau_m)
       "dt": 0.1,                    # control interval [s]
       "environment": {"backend": "sleigh", "params": {"mass": 0.93, ...},
-                      "task": {...}, "substeps": 10, "foil": "naca0018", "panels": 100}
+                      "task": {...}, "substeps": 10, "foil": "naca0018", "panels": 100,
+                      "wrappers": null}
     }
+
+``observation`` is the task's layout (``TaskConfig.observations``; the paper's four above,
+or e.g. ``["u", "omega", "theta_e", "u_t", "v"]``, then ``layer_sizes`` starts with 5), and
+``wrappers`` the training's disturbances (:meth:`WrapperSettings.as_dict
+<kutta.envs.disturbances.WrapperSettings.as_dict>`, or null).
 
 :func:`policy_record` writes it from the run's :class:`~kutta.envs.spec.EnvironmentSpec`;
 :func:`read_policy_record` checks it (a :class:`~kutta.errors.ParameterError` naming the
 field when the layout or the sizes do not fit kutta's actor) and rebuilds the spec.
+A checkpoint written before the entry existed holds the paper's four-input networks.
 """
 
 from __future__ import annotations
@@ -27,17 +34,30 @@ from dataclasses import dataclass
 from typing import Any
 
 from kutta import checks
-from kutta.agents.networks import STATE_SIZE, layer_sizes
+from kutta.agents.networks import layer_sizes, state_size
+from kutta.envs.disturbances import WrapperSettings
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.task import DEFAULT_TASK, OBSERVATION_FIELDS, RewardWeights, TaskConfig
+from kutta.envs.task import (
+    DEFAULT_TASK,
+    OBSERVATION_FIELDS,
+    RewardWeights,
+    TaskConfig,
+    validate_observations,
+)
+from kutta.envs.task import OBSERVATION_UNITS as UNITS
 from kutta.errors import ParameterError
 from kutta.panel.swimmer import SwimmerParams
 from kutta.sleigh import SleighParams
 
 #: Version of the ``policy`` entry's layout.
 RECORD_FORMAT = 1
-#: Units of the observation's entries, in :data:`OBSERVATION_FIELDS` order.
-OBSERVATION_UNITS = ("BL/s", "rad/s", "rad", "BL/s")
+#: Units of the paper's observation's entries, in :data:`OBSERVATION_FIELDS` order.
+OBSERVATION_UNITS = tuple(UNITS[name] for name in OBSERVATION_FIELDS)
+
+
+def units_of(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The units of the observation components ``names``."""
+    return tuple(UNITS[name] for name in names)
 
 
 @dataclass(frozen=True)
@@ -49,11 +69,14 @@ class PolicyRecord:
         dt: control interval [s].
         environment: the training environment, or None when the checkpoint records none
             (a checkpoint written before the entry existed: the paper's defaults apply).
+        observations: the observation's components, in the actor's input order (the
+            environment's, when it is recorded).
     """
 
     torque_limit: float = DEFAULT_TASK.torque_limit
     dt: float = DEFAULT_TASK.dt
     environment: EnvironmentSpec | None = None
+    observations: tuple[str, ...] = OBSERVATION_FIELDS
 
 
 def environment_to_dict(spec: EnvironmentSpec) -> dict[str, Any]:
@@ -69,6 +92,7 @@ def environment_to_dict(spec: EnvironmentSpec) -> dict[str, Any]:
         "substeps": spec.substeps,
         "foil": spec.foil,
         "panels": spec.panels,
+        "wrappers": None if spec.wrappers is None else spec.wrappers.as_dict(),
     }
 
 
@@ -88,8 +112,15 @@ def environment_from_dict(entry: Any, source: str) -> EnvironmentSpec:
         task = dict(entry["task"])
         task["reward"] = RewardWeights(**task["reward"])
         task["u_target_range"] = tuple(task["u_target_range"])
+        if "observations" in task:
+            task["observations"] = tuple(task["observations"])
         return EnvironmentSpec(
-            body, TaskConfig(**task), int(entry["substeps"]), entry["foil"], int(entry["panels"])
+            body,
+            TaskConfig(**task),
+            int(entry["substeps"]),
+            entry["foil"],
+            int(entry["panels"]),
+            wrappers=WrapperSettings.resolve(entry.get("wrappers")),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise ParameterError(f"{source}: the policy's environment does not fit: {error}") from None
@@ -101,14 +132,19 @@ def policy_record(spec: EnvironmentSpec) -> dict[str, Any]:
 
 
 def record_of(
-    torque_limit: float, dt: float, environment: EnvironmentSpec | None
+    torque_limit: float,
+    dt: float,
+    environment: EnvironmentSpec | None,
+    observations: tuple[str, ...] = OBSERVATION_FIELDS,
 ) -> dict[str, Any]:
-    """The ``policy`` entry for ``tau_m``, ``dt`` and the training environment (if known)."""
+    """The ``policy`` entry for ``tau_m``, ``dt`` and the training environment (if known);
+    the observation is the environment's layout, else ``observations``."""
+    names = environment.task.observations if environment is not None else observations
     return {
         "format": RECORD_FORMAT,
-        "observation": list(OBSERVATION_FIELDS),
-        "observation_units": list(OBSERVATION_UNITS),
-        "layer_sizes": list(layer_sizes(STATE_SIZE)),
+        "observation": list(names),
+        "observation_units": list(units_of(names)),
+        "layer_sizes": list(layer_sizes(state_size(names))),
         "torque_limit": torque_limit,
         "dt": dt,
         "environment": None if environment is None else environment_to_dict(environment),
@@ -128,16 +164,20 @@ def read_policy_record(state: dict[str, Any], source: str) -> PolicyRecord:
     if not isinstance(entry, dict):
         raise ParameterError(f"{source}: the policy entry must be a table, got {entry!r}")
     observation = entry.get("observation")
-    if observation != list(OBSERVATION_FIELDS):
+    if not isinstance(observation, list):
         raise ParameterError(
-            f"{source}: the policy's observation must be {list(OBSERVATION_FIELDS)}, "
-            f"got {observation!r}"
+            f"{source}: the policy's observation must be a list of names such as "
+            f"{list(OBSERVATION_FIELDS)}, got {observation!r}"
         )
+    try:
+        names = validate_observations(observation)
+    except ParameterError as error:
+        raise ParameterError(f"{source}: the policy's observation: {error}") from None
     sizes = entry.get("layer_sizes")
-    if sizes != list(layer_sizes(STATE_SIZE)):
+    if sizes != list(layer_sizes(state_size(names))):
         raise ParameterError(
-            f"{source}: the policy's layer sizes must be {list(layer_sizes(STATE_SIZE))}, "
-            f"got {sizes!r}"
+            f"{source}: the policy's layer sizes must be {list(layer_sizes(state_size(names)))} "
+            f"for its observation of {len(names)}, got {sizes!r}"
         )
     torque_limit = checks.positive(f"{source}: policy torque_limit", entry.get("torque_limit"))
     dt = checks.positive(f"{source}: policy dt", entry.get("dt"))
@@ -149,4 +189,9 @@ def read_policy_record(state: dict[str, Any], source: str) -> PolicyRecord:
                 f"{source}: the policy's torque_limit and dt ({torque_limit}, {dt}) differ "
                 f"from its environment's ({environment.torque_limit}, {environment.dt})"
             )
-    return PolicyRecord(torque_limit, dt, environment)
+        if environment.task.observations != names:
+            raise ParameterError(
+                f"{source}: the policy's observation must be its environment's "
+                f"{list(environment.task.observations)}, got {observation!r}"
+            )
+    return PolicyRecord(torque_limit, dt, environment, names)

@@ -9,6 +9,13 @@ actor reproduces the law's torque.
 
 The actor has no time input, so its gait is its own: :func:`pretrain` reports the limit
 cycle of the law and that of the pre-trained actor in closed loop, both from rest.
+
+The actor's inputs are the task's observation in its layout (``TaskConfig.observations``),
+as the law's run observes it; the target is the law's torque whatever the layout: eq. (12)
+reads theta_e only, so u, omega, u_t and the extras (v) have zero weight in it, and the fit
+may use them or not. Pre-training imprints the law on the undisturbed task: the
+environment's wrappers (sensor noise, latency, randomised bodies) are left out of the law's
+run, the fit and the limit-cycle report; they begin with DPG.
 """
 
 from __future__ import annotations
@@ -75,11 +82,14 @@ class PretrainSettings:
 
 @dataclass(frozen=True)
 class LawTrajectory:
-    """The law's run: (T + 1, 4) float32 observations, (T,) torques, (T + 1,) times [s]."""
+    """The law's run: (T + 1, n) float32 observations (the task's layout), (T,) torques,
+    (T + 1,) times [s], and (T + 1,) float64 true u and omega."""
 
     observations: np.ndarray
     torques: np.ndarray
     times: np.ndarray
+    u: np.ndarray
+    omega: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -108,27 +118,36 @@ def law_torque(time: float, theta_error: float, settings: PretrainSettings) -> f
 def run_law(
     environment: EnvironmentSpec, settings: PretrainSettings, seconds: float
 ) -> LawTrajectory:
-    """Run the law from rest for ``seconds`` [s], the torque held over each control step."""
+    """Run the law from rest for ``seconds`` [s], the torque held over each control step
+    (on ``environment`` as given: :func:`pretrain` leaves its wrappers out)."""
     env = environment.with_seconds(seconds).make_vector_env(1)
     observation, info = env.reset(seed=0, options={"u_target": settings.u_target})
     dt = environment.dt
     steps = round(seconds / dt)
-    observations = np.zeros((steps + 1, 4), dtype=np.float32)
+    observations = np.zeros((steps + 1, observation.shape[1]), dtype=np.float32)
     torques = np.zeros(steps)
-    observations[0] = observation[0]
+    u, omega = np.zeros(steps + 1), np.zeros(steps + 1)
+    observations[0], u[0], omega[0] = observation[0], info["u"][0], info["omega"][0]
     for k in range(steps):
         torques[k] = law_torque(k * dt, float(info["theta_error"][0]), settings)
         observation, _, _, _, info = env.step(np.array([[torques[k] / environment.torque_limit]]))
-        observations[k + 1] = observation[0]
+        observations[k + 1], u[k + 1], omega[k + 1] = observation[0], info["u"][0], info["omega"][0]
     env.close()
-    return LawTrajectory(observations, torques, np.arange(steps + 1) * dt)
+    return LawTrajectory(observations, torques, np.arange(steps + 1) * dt, u, omega)
 
 
-def limit_cycle_of(observations: np.ndarray, dt: float, window: float) -> LimitCycle:
-    """:func:`kutta.sleigh.analyse` of the last ``window`` seconds of (T + 1, 4) observations."""
-    times = np.arange(len(observations)) * dt
+def limit_cycle_of(u: np.ndarray, omega: np.ndarray, dt: float, window: float) -> LimitCycle:
+    """:func:`kutta.sleigh.analyse` of the last ``window`` seconds of (T + 1,) u and omega.
+
+    Both are rounded to float32 first, as the paper's observation holds them (the numbers
+    of the reports written before the observation could have another layout).
+    """
+    times = np.arange(len(u)) * dt
     return analyse(
-        times, observations[:, 0].astype(np.float64), observations[:, 1].astype(np.float64), window
+        times,
+        np.asarray(u).astype(np.float32).astype(np.float64),
+        np.asarray(omega).astype(np.float32).astype(np.float64),
+        window,
     )
 
 
@@ -140,8 +159,10 @@ def pretrain(
 ) -> PretrainResult:
     """Fit ``actor`` (in place) to the law's trajectory; report both limit cycles.
 
-    ``rng`` shuffles the fit's mini-batches.
+    ``rng`` shuffles the fit's mini-batches. The environment's wrappers are left out
+    (module docstring).
     """
+    environment = environment.without_wrappers()
     data = run_law(environment, settings, settings.duration)
     states = data.observations[:-1].astype(np.float64)
     targets = torque_to_raw(data.torques, environment.torque_limit)[:, None]
@@ -155,7 +176,7 @@ def pretrain(
     (trajectory,) = rollout(actor.network.numpy_state(), closed_loop, [spec])
     return PretrainResult(
         loss=loss,
-        law_cycle=limit_cycle_of(law.observations, dt, window),
-        actor_cycle=limit_cycle_of(trajectory.observations, dt, window),
+        law_cycle=limit_cycle_of(law.u, law.omega, dt, window),
+        actor_cycle=limit_cycle_of(trajectory.infos["u"], trajectory.infos["omega"], dt, window),
         data=data,
     )

@@ -11,11 +11,11 @@ The episodes of a call run in lock step, by one of two loops with the same resul
 
 * the sleigh: :func:`sleigh_rollout`, one compiled (numba) loop over all steps and
   episodes: the actor's forward pass (:func:`~kutta.agents.networks.forward_row`), the
-  pre-drawn exploration, the attenuation, the RK4 substeps
-  (:func:`~kutta.sleigh.integrate.rk4_step`), eq. (13) and the observation, writing
-  straight into the trajectories' arrays. Only ``np.tanh`` of the attenuation is called
-  back once per step (numpy's SIMD tanh rounds unlike libm's, and the trajectories are
-  to be the environment's, bit for bit);
+  pre-drawn exploration, the attenuation, the actuation latency, the RK4 substeps
+  (:func:`~kutta.sleigh.integrate.rk4_step`), eq. (13) and the observation in the task's
+  layout with its pre-drawn sensor noise, writing straight into the trajectories' arrays.
+  Only ``np.tanh`` of the attenuation is called back once per step (numpy's SIMD tanh
+  rounds unlike libm's, and the trajectories are to be the environment's, bit for bit);
 * the swimmer (and any backend): :func:`env_rollout`, a Python loop stepping the spec's
   Gymnasium vector environment (one body per call for the swimmer).
 
@@ -32,6 +32,15 @@ on a process pool of any size, or on Ray (:mod:`kutta.parallel`).
 An episode may carry a :class:`HeadingSchedule` (the heading curriculum, beyond the paper):
 theta_target then changes within the episode. The schedule is data in the specification,
 so the trajectory still depends on the specification alone.
+
+The environment's wrappers (``EnvironmentSpec.wrappers``: sensor noise, actuation latency,
+randomised bodies; :mod:`kutta.envs.disturbances`) disturb every episode. Each episode
+draws them from a generator of its own, seeded :func:`disturbance_seed` of its seed (a
+stream apart from its exploration noise), in the order a single wrapped environment
+draws them: the episode is the one ``gymnasium.make(..., wrappers=...)`` gives after
+``reset(seed=disturbance_seed(seed))``, on either loop. A trajectory's observations are
+what the actor saw (noisy with the noise), its actions what the actor chose (applied
+``steps`` later with the latency), its rewards and infos the true state's.
 """
 
 from __future__ import annotations
@@ -54,11 +63,15 @@ from kutta.agents.networks import (
     numpy_forward,
     raw_to_env_action,
 )
+from kutta.envs.backend import SleighBackend
+from kutta.envs.disturbances import draw_episode
 from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.task import (
+    OBSERVATION_FIELDS,
     SPEED_BOUND,
     YAW_RATE_BOUND,
     action_to_torque,
+    observation_bounds,
     observe,
     validate_initial_states,
     validate_target_speed,
@@ -70,7 +83,18 @@ from kutta.sleigh.dynamics import STATE_SIZE, equation_coefficients
 from kutta.sleigh.integrate import rk4_step
 
 #: Per-step info entries a trajectory keeps, each a (T + 1,) float64 array.
-KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error")
+KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error", "u_target")
+#: The observation components the compiled sleigh loop computes, in the order of their codes.
+SLEIGH_OBSERVATIONS = (*OBSERVATION_FIELDS, *SleighBackend.EXTRA_OBSERVATIONS)
+#: Entropy that sets an episode's disturbance stream apart from its exploration stream.
+_DISTURBANCE_STREAM = 0x6B7574746121
+
+
+def disturbance_seed(seed: int) -> int:
+    """The seed of an episode's disturbances (its noise and its randomised body), from the
+    episode's seed: a generator apart from the one its exploration noise comes from."""
+    state = np.random.SeedSequence([int(seed), _DISTURBANCE_STREAM]).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))
 
 
 @dataclass(frozen=True)
@@ -153,8 +177,9 @@ class Trajectory:
     """One episode of T steps.
 
     Attributes:
-        observations: (T + 1, 4) float32 ``(u, omega, theta_e, u_t)``, first at reset.
-        actions: (T, 1) float64 raw actor-output actions applied (after exploration).
+        observations: (T + 1, n) float32 observations in the task's layout
+            (``(u, omega, theta_e, u_t)`` by default) as the actor saw them, first at reset.
+        actions: (T, 1) float64 raw actor-output actions chosen (after exploration).
         rewards: (T,) float64 eq. (13) rewards.
         terminated: (T,) bool, a true terminal state (never for kutta's environments).
         truncated: (T,) bool, the time limit (True at the last step only).
@@ -215,7 +240,10 @@ def env_rollout(
     env = environment.make_vector_env(batch)
     layers = flatten(actor)
     targets = heading_targets(episodes, environment)
-    observation, info = env.reset(seed=episodes[0].seed, options=_reset_options(episodes, targets))
+    seed: int | list[int] = episodes[0].seed
+    if environment.wrappers is not None:  # one generator per episode, of its own
+        seed = [disturbance_seed(e.seed) for e in episodes]
+    observation, info = env.reset(seed=seed, options=_reset_options(episodes, targets))
     noises = [draw_noise(e.exploration, e.seed, steps) for e in episodes]
     replace = np.stack([n.replace for n in noises], axis=1)
     replacement = np.stack([n.replacement for n in noises], axis=1)
@@ -250,9 +278,12 @@ def sleigh_rollout(
 
     Does what :func:`env_rollout` does through ``SwimmingVectorEnv`` (reset options checked
     as the environment checks them, eq. (13) rewards, theta_e wrapped to (-pi, pi],
-    float32 observations that the actor reads back as float64, the heading schedule's
-    targets, the time limit), with the same arithmetic: the actor's :func:`forward_row`,
-    ``np.tanh`` for the attenuation, the sleigh's :func:`~kutta.sleigh.integrate.rk4_step`.
+    float32 observations in the task's layout that the actor reads back as float64, the
+    heading schedule's targets, the time limit, the wrappers), with the same arithmetic:
+    the actor's :func:`forward_row`, ``np.tanh`` for the attenuation, the sleigh's
+    :func:`~kutta.sleigh.integrate.rk4_step`, the noise of
+    :func:`~kutta.envs.disturbances.draw_episode` added and clipped as
+    :func:`~kutta.envs.disturbances.noisy_observation` does.
     A state leaving the physical envelope raises the environment's
     :class:`~kutta.errors.SimulationError`, a non-finite action its ParameterError.
 
@@ -280,7 +311,29 @@ def sleigh_rollout(
     additive = np.stack([n.additive for n in noises], axis=1)
     layers = flatten(actor)
     weights = task.reward
-    observations = np.zeros((batch, steps + 1, 4), dtype=np.float32)
+    names = task.observations
+    layout = np.array([SLEIGH_OBSERVATIONS.index(name) for name in names], dtype=np.int64)
+    coefficients = np.tile(equation_coefficients(environment.params), (batch, 1))
+    noise = np.zeros((batch, 0, len(names)))
+    wrappers, latency = environment.wrappers, 0
+    if wrappers is not None:
+        draws = [
+            draw_episode(
+                wrappers,
+                environment.params,
+                names,
+                task.u_target_range,
+                np.random.default_rng(disturbance_seed(e.seed)),
+                steps,
+            )
+            for e in episodes
+        ]
+        coefficients = np.array([equation_coefficients(d.params) for d in draws])  # type: ignore[arg-type]
+        if wrappers.noise is not None:
+            noise = np.stack([d.noise for d in draws])
+        latency = 0 if wrappers.latency is None else wrappers.latency.steps
+    low, high = (bound.astype(np.float64) for bound in observation_bounds(names))
+    observations = np.zeros((batch, steps + 1, len(names)), dtype=np.float32)
     actions = np.zeros((batch, steps))
     rewards = np.zeros((batch, steps))
     torque = np.zeros((batch, steps))
@@ -289,7 +342,8 @@ def sleigh_rollout(
     status, row = _sleigh_kernel(
         layers.parameters,
         layers.sizes,
-        equation_coefficients(environment.params),
+        coefficients,
+        environment.params.constraint_distance,
         task.dt / environment.substeps,
         environment.substeps,
         task.torque_limit,
@@ -305,6 +359,11 @@ def sleigh_rollout(
         replace,
         replacement,
         additive,
+        layout,
+        noise,
+        low,
+        high,
+        latency,
         observations,
         actions,
         rewards,
@@ -316,7 +375,9 @@ def sleigh_rollout(
         limit = task.torque_limit
         action_to_torque(raw_to_env_action(actions[:, row], limit), limit, batch)
     if status != _DONE:  # the environment's own check and message
-        observe(kinematics[:, :, row].T.copy(), targets[max(row - 1, 0)], u_target)
+        state = kinematics[:, :, row].T.copy()
+        sway = {"v": environment.params.constraint_distance * state[:, 1]}
+        observe(state, targets[max(row - 1, 0)], u_target, names, sway)
         raise SimulationError(f"the sleigh rollout stopped at step {row} (status {status})")
     time = np.tile(np.arange(steps + 1) * task.dt, (batch, 1))
     terminated = np.zeros((batch, steps), dtype=bool)
@@ -324,6 +385,7 @@ def sleigh_rollout(
     truncated[:, -1] = True
     infos = dict(zip(("u", "omega", "x", "y", "theta"), kinematics, strict=True))
     infos["theta_error"] = theta_error
+    infos["u_target"] = np.repeat(u_target[:, None], steps + 1, axis=1)
     return [
         Trajectory(
             observations=observations[b],
@@ -361,11 +423,53 @@ def _in_envelope(u: float, w: float, x: float, y: float, th: float) -> bool:
     return finite and abs(u) <= SPEED_BOUND and abs(w) <= YAW_RATE_BOUND
 
 
+@numba.njit(cache=True, inline="always")
+def _write_observation(
+    observations: np.ndarray,
+    b: int,
+    t: int,
+    layout: np.ndarray,
+    state: tuple[float, float, float, float, float],
+    noise: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> bool:
+    """Row t of body b's observation in the layout (codes of :data:`SLEIGH_OBSERVATIONS`)
+    from ``state = (u, omega, theta_e, u_t, b)``, ``b`` the sleigh's constraint distance,
+    plus the noise if there is any (``noise.shape[1] > 0``), clipped to [low, high].
+
+    Returns False if the sway speed ``v = b omega`` left its envelope (as
+    :func:`kutta.envs.task.observe` checks it).
+    """
+    u, w, error, target, arm = state
+    for k in range(layout.size):
+        code = layout[k]
+        if code == 0:
+            value = u
+        elif code == 1:
+            value = w
+        elif code == 2:
+            value = error
+        elif code == 3:
+            value = target
+        else:
+            value = arm * w
+            if not abs(value) <= SPEED_BOUND:
+                return False
+        seen = np.float32(value)
+        if noise.shape[1] > 0:  # noisy_observation: float32(clip(seen + noise, low, high))
+            total = np.float64(seen) + noise[b, t, k]
+            seen = np.float32(min(max(total, low[k]), high[k]))
+        observations[b, t, k] = seen
+    return True
+
+
 @numba.njit(cache=True)
 def _sleigh_kernel(
     params: np.ndarray,
     sizes: np.ndarray,
-    coefficients: tuple[float, float, float, float, float],
+    coefficients: np.ndarray,
+    constraint_distance: float,
     h: float,
     substeps: int,
     torque_limit: float,
@@ -376,6 +480,11 @@ def _sleigh_kernel(
     replace: np.ndarray,
     replacement: np.ndarray,
     additive: np.ndarray,
+    layout: np.ndarray,
+    noise: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    latency: int,
     observations: np.ndarray,
     actions: np.ndarray,
     rewards: np.ndarray,
@@ -387,7 +496,9 @@ def _sleigh_kernel(
 
     Args:
         params, sizes: the actor as :func:`~kutta.agents.networks.flatten` lays it out.
-        coefficients: :func:`~kutta.sleigh.dynamics.equation_coefficients` of the sleigh.
+        coefficients: (B, 5) float64, each body's
+            :func:`~kutta.sleigh.dynamics.equation_coefficients` (its episode's parameters).
+        constraint_distance: b, for the sway speed ``v = b omega`` (not randomised).
         h, substeps: RK4 step [s] and steps per control interval.
         torque_limit: ``tau_m``.
         reward: eq. (13)'s weights (speed squared, speed absolute, heading squared,
@@ -396,7 +507,11 @@ def _sleigh_kernel(
         u_target: (B,) float64 target speeds.
         targets: (T + 1, B) float64 theta_target in force from each step on.
         replace, replacement, additive: (T, B) bool, float64, float64 pre-drawn noise.
-        observations: (B, T + 1, 4) float32 out.
+        layout: (n,) int64 codes of the observation's components (:data:`SLEIGH_OBSERVATIONS`).
+        noise: (B, T + 1, n) float64 sensor noise of each observation, or (B, 0, n): none.
+        low, high: (n,) float64 bounds of the observation space (the noisy clip).
+        latency: the actuation latency [steps] (0: the action is applied at once).
+        observations: (B, T + 1, n) float32 out.
         actions, rewards, torque: (B, T) float64 out (raw actions, eq. 13, torques).
         kinematics: (5, B, T + 1) float64 out, (u, omega, x, y, theta).
         theta_error: (B, T + 1) float64 out, against the target in force during each step.
@@ -414,6 +529,8 @@ def _sleigh_kernel(
     output = np.empty(sizes[sizes.size - 1])
     scaled = np.empty(batch)
     action = np.empty(batch)
+    queue = np.zeros((max(latency, 1), batch))  # the latency's FIFO, a ring: zeros first
+    head = 0
     state = initial.copy()
     for b in range(batch):
         u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
@@ -425,8 +542,9 @@ def _sleigh_kernel(
             return _LEFT_ENVELOPE, 0
         error = _wrap(targets[0, b] - th)
         theta_error[b, 0] = error
-        observations[b, 0, 0], observations[b, 0, 1] = np.float32(u), np.float32(w)
-        observations[b, 0, 2], observations[b, 0, 3] = np.float32(error), np.float32(u_target[b])
+        seen = (u, w, error, u_target[b], constraint_distance)
+        if not _write_observation(observations, b, 0, layout, seen, noise, low, high):
+            return _LEFT_ENVELOPE, 0
     for t in range(steps):
         for b in range(batch):
             for k in range(inputs.size):  # the observation as the actor reads it
@@ -438,15 +556,23 @@ def _sleigh_kernel(
         with numba.objmode():  # numpy's own tanh (its SIMD loop rounds unlike libm's)
             np.tanh(scaled, out=action)
         for b in range(batch):
-            if not math.isfinite(action[b]):
+            if not math.isfinite(action[b]):  # checked when given, as the latency does
                 return _NON_FINITE_ACTION, t
+        if latency > 0:  # apply the action given `latency` steps ago, queue this one
+            for b in range(batch):
+                given = action[b]
+                action[b] = queue[head, b]
+                queue[head, b] = given
+            head = (head + 1) % latency
         left = False
         for b in range(batch):
             held = torque_limit * action[b]  # |action| <= 1: the clip changes nothing
             torque[b, t] = held
             u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
+            body = coefficients[b]
+            co = (body[0], body[1], body[2], body[3], body[4])
             for _ in range(substeps):
-                u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, coefficients)
+                u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, co)
             state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4] = u, w, x, y, th
             kinematics[0, b, t + 1], kinematics[1, b, t + 1] = u, w
             kinematics[2, b, t + 1], kinematics[3, b, t + 1] = x, y
@@ -465,10 +591,9 @@ def _sleigh_kernel(
             )
             if targets[t + 1, b] != targets[t, b]:  # the next step's target (set_targets)
                 error = _wrap(targets[t + 1, b] - th)
-            observations[b, t + 1, 0] = np.float32(u)
-            observations[b, t + 1, 1] = np.float32(w)
-            observations[b, t + 1, 2] = np.float32(error)
-            observations[b, t + 1, 3] = np.float32(u_target[b])
+            seen = (u, w, error, u_target[b], constraint_distance)
+            if not _write_observation(observations, b, t + 1, layout, seen, noise, low, high):
+                left = True
         if left:
             return _LEFT_ENVELOPE, t + 1
     return _DONE, steps
@@ -511,7 +636,7 @@ class _Recorder:
     """Collects the per-step arrays of B episodes running in lock step."""
 
     def __init__(self, batch: int, steps: int, observation: np.ndarray, info: Mapping[str, Any]):
-        self.observations = np.zeros((steps + 1, batch, 4), dtype=np.float32)
+        self.observations = np.zeros((steps + 1, batch, observation.shape[1]), dtype=np.float32)
         self.actions = np.zeros((steps, batch))
         self.rewards = np.zeros((steps, batch))
         self.truncated = np.zeros((steps, batch), dtype=bool)

@@ -14,6 +14,12 @@ The swimmer stages are the same loop with ``environment.backend = "swimmer"``. E
 random draw comes from one numpy generator seeded by ``config.seed`` (its state is in
 every checkpoint), so a resumed run reproduces the uninterrupted one.
 
+The networks read the task's observation layout (``environment.observations``: n inputs
+for the actor, n + 1 for the critic), and the environment's wrappers (sensor noise,
+actuation latency, randomised bodies) disturb every episode of the rollouts
+(:mod:`kutta.agents.rollout`): the buffer stores what the actor saw and chose, the
+rewards are the true state's.
+
 A run directory holds ``config.toml``, ``metrics.csv``, ``tensorboard/``,
 ``checkpoints/`` (``iteration-NNNNNN``, ``latest.json``, ``best``, ``final``) and, when
 it pre-trains, ``pretrain.json``.
@@ -50,7 +56,7 @@ from kutta.agents.config import (
     load_config,
 )
 from kutta.agents.dpg import Learner, update
-from kutta.agents.networks import Actor, Critic
+from kutta.agents.networks import STATE_SIZE, Actor, Critic, state_size
 from kutta.agents.policy_record import policy_record
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
@@ -92,10 +98,13 @@ def evaluation_column(u_target: float) -> str:
     return f"eval_reward_u{u_target:g}"
 
 
-def initial_networks(config: TrainConfig, rng: np.random.Generator) -> tuple[Actor, Critic]:
-    """Glorot-initialised actor and critic, drawn from ``rng`` (actor first)."""
+def initial_networks(
+    config: TrainConfig, rng: np.random.Generator, inputs: int = STATE_SIZE
+) -> tuple[Actor, Critic]:
+    """Glorot-initialised actor and critic of ``inputs`` state inputs, drawn from ``rng``
+    (actor first)."""
     torch.manual_seed(config.seed)
-    actor, critic = Actor(), Critic()
+    actor, critic = Actor(inputs), Critic(inputs)
     actor.initialise(rng)
     critic.initialise(rng)
     return actor, critic
@@ -122,8 +131,14 @@ def _load_init(config: TrainConfig, learner: Learner) -> None:
 
 
 def episode_metrics(trajectories: list[Trajectory]) -> dict[str, float]:
-    """Epoch reward (mean total reward), mean |u - u_t| and mean |theta_e| over the steps."""
-    speed = [np.abs(t.infos["u"][1:] - t.observations[1:, 3]) for t in trajectories]
+    """Epoch reward (mean total reward), mean |u - u_t| and mean |theta_e| over the steps.
+
+    True values (not the noisy observations); u_t as the paper's observation holds it
+    (float32), whatever the layout.
+    """
+    speed = [
+        np.abs(t.infos["u"][1:] - t.infos["u_target"][1:].astype(np.float32)) for t in trajectories
+    ]
     heading = [np.abs(t.infos["theta_error"][1:]) for t in trajectories]
     return {
         "episode_reward": float(np.mean([t.total_reward for t in trajectories])),
@@ -159,9 +174,10 @@ class _Run:
         seeds = np.random.SeedSequence(config.seed).spawn(3)
         init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
         self.rng = np.random.default_rng(seeds[2])
-        actor, critic = initial_networks(config, init_rng)
+        inputs = state_size(self.environment.task.observations)
+        actor, critic = initial_networks(config, init_rng, inputs)
         self.learner = Learner.create(actor, critic, config.dpg.adam)
-        self.buffer = ReplayBuffer(config.buffer_capacity)
+        self.buffer = ReplayBuffer(config.buffer_capacity, inputs)
         self.iteration = 0
         self.rows: list[dict[str, Any]] = []
         self.best_reward, self.best_iteration = -float("inf"), -1
@@ -210,6 +226,11 @@ class _Run:
         self.learner.critic.adam = checkpoint.optimizers["critic"]
         if checkpoint.buffer is None:
             raise ParameterError("the checkpoint to resume from has no replay buffer")
+        if checkpoint.buffer.state_size != self.buffer.state_size:
+            raise ParameterError(
+                f"the checkpoint's replay buffer holds states of {checkpoint.buffer.state_size} "
+                f"numbers, this run's observation has {self.buffer.state_size}"
+            )
         self.buffer = checkpoint.buffer
         self.best = {
             role[5:]: net for role, net in checkpoint.networks.items() if role.startswith("best_")
@@ -395,7 +416,8 @@ def train(
 def _train_pretrain(config: TrainConfig, run_dir: Path) -> TrainResult:
     seeds = np.random.SeedSequence(config.seed).spawn(3)
     init_rng, pretrain_rng = (np.random.default_rng(s) for s in seeds[:2])
-    actor, critic = initial_networks(config, init_rng)
+    environment = config.environment.spec()
+    actor, critic = initial_networks(config, init_rng, state_size(environment.task.observations))
     learner = Learner.create(actor, critic, config.pretrain.adam)
     result = _pretrain_stage(config, learner, pretrain_rng)
     report = result.as_dict()
@@ -405,7 +427,7 @@ def _train_pretrain(config: TrainConfig, run_dir: Path) -> TrainResult:
         "stage": config.stage,
         "iteration": 0,
         "pretrain": report,
-        "policy": policy_record(config.environment.spec()),
+        "policy": policy_record(environment),
     }
     for name in ("final", "best"):
         save_checkpoint(run_dir / "checkpoints" / name, Checkpoint(networks, state))

@@ -1,10 +1,13 @@
 """Which environment a trained policy runs on in ``kutta evaluate`` and ``kutta track``.
 
 By default the one it was trained on: the backend and the full body parameters recorded in
-its checkpoint (:mod:`kutta.agents.policy_record`), at its ``dt`` and ``tau_m``. Explicit
-flags override: another ``--backend`` takes that backend's defaults, ``--sleigh-params``
-a preset or a parameter file. A checkpoint that records no environment (written before
-the record existed) runs on the paper's defaults, as before.
+its checkpoint (:mod:`kutta.agents.policy_record`), at its ``dt`` and ``tau_m``, with its
+observation layout and its training disturbances (sensor noise, actuation latency,
+randomised bodies: the robot it was trained for). Explicit flags override: another
+``--backend`` takes that backend's defaults, ``--sleigh-params`` a preset or a parameter
+file; the policy's observation layout and disturbances go with it (a layout that backend
+cannot observe is refused). A checkpoint that records no environment (written before the
+record existed) runs on the paper's defaults, as before.
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from kutta.envs.backend import SleighBackend
 from kutta.envs.spec import BACKENDS, EnvironmentSpec
+from kutta.envs.task import EXTRA_OBSERVATIONS
 from kutta.errors import ParameterError
 from kutta.policy import Policy
 
@@ -26,11 +31,17 @@ class ChosenEnvironment:
     origin: str
 
     def describe(self) -> dict[str, Any]:
-        """JSON-ready: backend, parameters and origin (for metrics.json)."""
+        """JSON-ready: backend, parameters, observation, wrappers and origin (metrics.json)."""
         from kutta.agents.policy_record import environment_to_dict
 
         entry = environment_to_dict(self.spec)
-        return {"backend": entry["backend"], "params": entry["params"], "origin": self.origin}
+        return {
+            "backend": entry["backend"],
+            "params": entry["params"],
+            "observations": list(self.spec.task.observations),
+            "wrappers": entry["wrappers"],
+            "origin": self.origin,
+        }
 
 
 def describe_line(entry: Mapping[str, Any]) -> str:
@@ -67,19 +78,40 @@ def choose_environment(
         "dt": policy.dt,
         "torque_limit": policy.torque_limit,
         "episode_seconds": episode_seconds,
+        "observations": policy.observation_fields,
     }
+    if trained is not None and trained.wrappers is not None:
+        task["wrappers"] = trained.wrappers
+    offered = SleighBackend.EXTRA_OBSERVATIONS if chosen == "sleigh" else EXTRA_OBSERVATIONS
+    missing = [n for n in policy.observation_fields if n in EXTRA_OBSERVATIONS and n not in offered]
+    if missing:
+        raise ParameterError(
+            f"--backend {chosen} cannot run this policy: it observes {missing}, which the "
+            f"{chosen} does not have (its extras: {', '.join(offered)})"
+        )
+    spec = _override(chosen, task, sleigh_params, swimmer_options)
     if chosen == "sleigh":
-        spec = EnvironmentSpec.sleigh(sleigh_params or "low-speed", **task)
         origin = (
             f"--sleigh-params {sleigh_params}"
             if sleigh_params is not None
             else "the paper's low-speed preset"
         )
     else:
-        spec = EnvironmentSpec.swimmer(**{**task, **dict(swimmer_options or {})})
         origin = "the swimmer's options" if swimmer_options else "the swimmer's defaults"
     if trained is None:
         origin += " (the checkpoint records no training environment)"
     elif trained.backend != chosen:
         origin += f" (--backend {chosen}; the policy was trained on the {trained.backend})"
     return ChosenEnvironment(spec, origin)
+
+
+def _override(
+    backend: str,
+    task: dict[str, Any],
+    sleigh_params: str | None,
+    swimmer_options: Mapping[str, Any] | None,
+) -> EnvironmentSpec:
+    """The chosen backend's environment with the policy's task settings."""
+    if backend == "sleigh":
+        return EnvironmentSpec.sleigh(sleigh_params or "low-speed", **task)
+    return EnvironmentSpec.swimmer(**{**task, **dict(swimmer_options or {})})

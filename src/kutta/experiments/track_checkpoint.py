@@ -27,7 +27,6 @@ import numpy as np
 from kutta import checks
 from kutta.agents.checkpoint import load_checkpoint
 from kutta.agents.networks import StateDict, raw_to_env_action
-from kutta.envs.swimming_env import SwimmingEnv
 from kutta.envs.task import validate_target_speed
 from kutta.errors import ParameterError
 from kutta.experiments.policy_environment import ChosenEnvironment, choose_environment
@@ -160,7 +159,7 @@ class ActorPolicy:
         self.raw_outputs: list[float] = []
 
     def __call__(self, observation: np.ndarray) -> np.ndarray:
-        """(4,) float32 observation -> (1,) float64 env action in [-1, 1]."""
+        """(n,) float32 observation -> (1,) float64 env action in [-1, 1]."""
         raw = float(self.policy.raw(observation)[0])
         self.raw_outputs.append(raw)
         return np.asarray(raw_to_env_action(np.array([raw]), self.policy.torque_limit))
@@ -205,7 +204,7 @@ def track_checkpoint(
         validate_target_speed(speed)
     settings = settings if settings is not None else TrackingSettings()
     loaded, chosen = tracking_environment(checkpoint, settings)
-    env = SwimmingEnv(chosen.spec.make_backend(1), chosen.spec.task)
+    env = chosen.spec.make_env()  # the policy's layout and training disturbances
     policy = ActorPolicy(loaded)
     horizon, seconds = settings.sight_horizon, settings.max_seconds
     result = track(env, policy, path, schedule, horizon, seconds, settings.seed)

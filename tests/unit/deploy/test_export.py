@@ -1,4 +1,8 @@
-"""``kutta export``: ONNX, TorchScript and C against the float64 policy, and bad input."""
+"""``kutta export``: ONNX, TorchScript and C against the float64 policy, and bad input.
+
+Each agreement test runs on the paper's four-input layout (a random actor, the shipped
+policy) and on a five-input one (u, omega, theta_e, u_t, v).
+"""
 
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ from kutta.agents.networks import Actor
 from kutta.agents.policy_record import policy_record
 from kutta.cli import app
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.task import OBSERVATION_HIGH, OBSERVATION_LOW
+from kutta.envs.task import observation_bounds
 from kutta.export import export_policy
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -27,36 +31,46 @@ SHIPPED = ROOT / "policies" / "quick-low-speed"
 SAMPLES = 10_000
 #: Largest |torque difference| an export may show, as a fraction of tau_m.
 TOLERANCE = 1e-4
+#: The five-input layout: the paper's four and the sway speed.
+FIVE = ("u", "omega", "theta_e", "u_t", "v")
+#: Per component, the envelope a body reaches (a few BL/s, rad/s).
+NEAR = {"u": (-1.0, 3.0), "omega": (-3.0, 3.0), "theta_e": (-np.pi, np.pi), "u_t": (0.0, 2.0)}
+NEAR["v"] = (-1.0, 1.0)
 
 
-def _checkpoint(directory: Path) -> Path:
+def _checkpoint(directory: Path, observations: tuple[str, ...] | None = None) -> Path:
     """A random actor (weights scaled up, so the box's corners saturate the output) with a
-    recorded environment of tau_m = 3."""
-    actor = Actor()
+    recorded environment of tau_m = 3, the paper's layout or ``observations``."""
+    layout = {} if observations is None else {"observations": observations}
+    spec = EnvironmentSpec.sleigh("high-speed", torque_limit=3.0, **layout)
+    actor = Actor(len(spec.task.observations))
     actor.initialise(np.random.default_rng(11))
     state = {k: 2.0 * v for k, v in actor.numpy_state().items()}
-    spec = EnvironmentSpec.sleigh("high-speed", torque_limit=3.0)
     save_checkpoint(directory, Checkpoint({"actor": state}, {"policy": policy_record(spec)}))
     return directory
 
 
 @pytest.fixture(
-    scope="module", params=["random", "shipped"], ids=["random-actor", "shipped-policy"]
+    scope="module",
+    params=["random", "shipped", "five-inputs"],
+    ids=["random-actor", "shipped-policy", "five-input-actor"],
 )
 def checkpoint(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
     if request.param == "shipped":
         if not SHIPPED.is_dir():
             pytest.skip(f"no shipped policy at {SHIPPED}")
         return SHIPPED
-    return _checkpoint(tmp_path_factory.mktemp("export") / "best")
+    layout = FIVE if request.param == "five-inputs" else None
+    return _checkpoint(tmp_path_factory.mktemp("export") / "best", layout)
 
 
-def _observations() -> np.ndarray:
+def _observations(names: tuple[str, ...]) -> np.ndarray:
+    """Half uniform in the observation box of ``names``, half in the envelope a body reaches."""
     rng = np.random.default_rng(2024)
-    low, high = OBSERVATION_LOW.astype(np.float64), OBSERVATION_HIGH.astype(np.float64)
-    wide = rng.uniform(low, high, size=(SAMPLES // 2, 4))
-    # and the envelope a swimmer reaches (|u|, |omega| of a few BL/s, rad/s)
-    near = rng.uniform([-1.0, -3.0, -np.pi, 0.0], [3.0, 3.0, np.pi, 2.0], (SAMPLES // 2, 4))
+    low, high = (bound.astype(np.float64) for bound in observation_bounds(names))
+    wide = rng.uniform(low, high, size=(SAMPLES // 2, len(names)))
+    near_low, near_high = zip(*(NEAR[name] for name in names), strict=True)
+    near = rng.uniform(near_low, near_high, (SAMPLES // 2, len(names)))
     return np.concatenate([wide, near]).astype(np.float32).astype(np.float64)
 
 
@@ -75,7 +89,8 @@ def test_an_export_agrees_with_the_float64_policy(
     suffix = {"onnx": ".onnx", "torchscript": ".pt"}[format_name]
     (out,) = export_policy(policy, format_name, tmp_path / f"policy{suffix}")
     exported = kutta.Policy.load(out)
-    observations = _observations()
+    assert exported.observation_fields == policy.observation_fields
+    observations = _observations(policy.observation_fields)
     difference = float(np.max(np.abs(exported.torque(observations) - policy.torque(observations))))
     _report(f"{format_name} {checkpoint.name}", difference, policy.torque_limit)
     assert difference <= TOLERANCE * policy.torque_limit
@@ -89,18 +104,19 @@ def test_an_export_agrees_with_the_float64_policy(
 def test_torchscript_runs_without_kutta(checkpoint: Path, tmp_path: Path) -> None:
     policy = kutta.Policy.load(checkpoint)
     (out,) = export_policy(policy, "torchscript", tmp_path / "policy.pt")
+    row = [1.0, 0.0, 0.1, 1.0, -0.2][: len(policy.observation_fields)]
     script = (
         "import sys, warnings, torch\n"
         "warnings.simplefilter('ignore', DeprecationWarning)\n"
         f"m = torch.jit.load({str(out)!r})\n"
-        "t = m(torch.tensor([[1.0, 0.0, 0.1, 1.0]]))\n"
+        f"t = m(torch.tensor([{row!r}]))\n"
         "assert 'kutta' not in sys.modules, 'kutta was imported'\n"
         "print(float(t[0, 0]))\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, check=True, cwd=tmp_path
     )
-    expected = float(policy.torque([1.0, 0.0, 0.1, 1.0])[0])
+    expected = float(policy.torque(row)[0])
     assert float(done.stdout) == pytest.approx(expected, abs=TOLERANCE * policy.torque_limit)
 
 
@@ -126,9 +142,10 @@ def test_the_c_export_compiles_and_agrees(checkpoint: Path, tmp_path: Path) -> N
     function = ctypes.CDLL(str(library)).kutta_policy
     function.argtypes = [ctypes.POINTER(ctypes.c_float), ctypes.POINTER(ctypes.c_float)]
     function.restype = ctypes.c_int
-    observations = _observations()
+    size = len(policy.observation_fields)
+    observations = _observations(policy.observation_fields)
     torques = np.empty(SAMPLES)
-    obs, torque = (ctypes.c_float * 4)(), ctypes.c_float()
+    obs, torque = (ctypes.c_float * size)(), ctypes.c_float()
     for row, values in enumerate(observations):
         obs[:] = values.tolist()
         assert function(obs, ctypes.byref(torque)) == 0
@@ -136,12 +153,17 @@ def test_the_c_export_compiles_and_agrees(checkpoint: Path, tmp_path: Path) -> N
     difference = float(np.max(np.abs(torques - policy.torque(observations)[:, 0])))
     _report(f"c {checkpoint.name}", difference, policy.torque_limit)
     assert difference <= TOLERANCE * policy.torque_limit
-    obs[:] = [1.0, float("nan"), 0.0, 1.0]
+    obs[:] = [1.0, float("nan"), 0.0, 1.0, 0.0][:size]
     assert function(obs, ctypes.byref(torque)) == -2
     assert torque.value == 0.0
+    obs[:] = [*([0.5] * (size - 1)), float("inf")]  # the last input is checked too
+    assert function(obs, ctypes.byref(torque)) == -2
     assert function(None, ctypes.byref(torque)) == -1
     text = header.read_text()
-    assert "int kutta_policy(const float obs[4], float *torque);" in text
+    assert "int kutta_policy(const float obs[KUTTA_POLICY_INPUTS], float *torque);" in text
+    assert f"#define KUTTA_POLICY_INPUTS {size}\n" in text
+    for index, name in enumerate(policy.observation_fields):
+        assert f" * obs[{index}] = {name} " in text
     assert "#define KUTTA_POLICY_DT 1.e-01f" in text
 
 

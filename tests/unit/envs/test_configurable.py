@@ -152,23 +152,32 @@ def test_observation_extras() -> None:
     assert swimmer.observation_space.contains(observation)
 
 
-def test_kutta_train_refuses_extra_observations_and_takes_reward_and_current() -> None:
+def test_kutta_train_takes_observations_wrappers_reward_and_current() -> None:
     config = load_config(
         "direct-swimmer", None, ['environment.swimmer.observations=["u", "omega", "v"]']
     )
-    with pytest.raises(ParameterError, match=r"environment.swimmer.*paper's observation"):
-        check_resolved(config)
+    check_resolved(config)
+    assert config.environment.spec().task.observations == ("u", "omega", "v")
     config = load_config(
         "surrogate-dpg",
         None,
-        ["environment.reward.speed_squared=2.0", "environment.current.velocity=[0.1, 0.0]"],
+        [
+            "environment.reward.speed_squared=2.0",
+            "environment.current.velocity=[0.1, 0.0]",
+            'environment.observations=["u", "omega", "theta_e", "u_t", "v"]',
+            "environment.wrappers.latency=2",
+        ],
     )
     check_resolved(config)
     spec = config.environment.spec()
     assert spec.task.reward.speed_squared == 2.0
     assert spec.current == Current((0.1, 0.0))
-    with pytest.raises(ParameterError, match="wrappers are Gymnasium wrappers"):
-        EnvironmentSpec.swimmer(wrappers={"latency": 1})
+    assert spec.task.observations == EXTRAS
+    assert spec.wrappers is not None and spec.wrappers.latency is not None
+    assert spec.wrappers.latency.steps == 2
+    assert EnvironmentSpec.swimmer(wrappers={"latency": 1}).wrappers == spec.wrappers.__class__(
+        latency=type(spec.wrappers.latency)(1)
+    )
 
 
 def test_action_clipping_reported() -> None:
