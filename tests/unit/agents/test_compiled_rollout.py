@@ -4,7 +4,8 @@
 kernel; :func:`~kutta.agents.rollout.env_rollout` steps ``SwimmingVectorEnv`` from Python,
 as users do. Every array of every trajectory must agree exactly (``np.array_equal``, same
 dtypes and shapes), over both surrogate presets, every exploration kind, heading
-schedules, initial states and targets, and so must the errors.
+schedules, initial states and targets, observation layouts with the extra v and every
+wrapper (noise, latency, randomised bodies), and so must the errors.
 """
 
 from __future__ import annotations
@@ -14,17 +15,20 @@ import importlib
 import numpy as np
 import pytest
 
-from kutta.agents.exploration import ExplorationSettings
-from kutta.agents.networks import Actor
+from kutta.agents.exploration import ExplorationSettings, draw_noise, explore
+from kutta.agents.networks import Actor, numpy_forward, raw_to_env_action
 from kutta.agents.rollout import (
     EpisodeSpec,
     HeadingSchedule,
     Trajectory,
+    disturbance_seed,
     env_rollout,
     rollout,
     sleigh_rollout,
 )
+from kutta.envs.sleigh_env import SleighEnv
 from kutta.envs.spec import EnvironmentSpec
+from kutta.envs.task import tracking_reward
 from kutta.errors import ParameterError, SimulationError
 
 #: The module (``kutta.agents.rollout`` the attribute is the function).
@@ -38,10 +42,19 @@ EXPLORATIONS = (
     ExplorationSettings(epsilon=0.6, deviation=5.0),
 )
 SCHEDULE = HeadingSchedule((0.0, 4.0, 11.0), (0.0, 0.7, -0.4), (0.0, 0.05, -0.1))
+#: Observation layouts beyond the paper's: its four and v, and a reordered subset.
+LAYOUTS = (("u", "omega", "theta_e", "u_t", "v"), ("v", "theta_e", "u"))
+#: The wrappers, alone and together.
+WRAPPERS = {
+    "noise": {"noise": {"std": {"u": 0.05, "theta_e": 0.3, "v": 0.02}}},
+    "latency": {"latency": 3},
+    "randomize": {"randomize": {"mass": (0.6, 1.4), "inertia": (0.7, 1.3), "damping": (0.5, 2)}},
+    "all": {"noise": 0.04, "latency": 1, "randomize": {}},
+}
 
 
-def _actor(seed: int, scale: float = 1.0) -> dict[str, np.ndarray]:
-    actor = Actor()
+def _actor(seed: int, scale: float = 1.0, inputs: int = 4) -> dict[str, np.ndarray]:
+    actor = Actor(inputs)
     actor.initialise(np.random.default_rng(seed))
     return {key: scale * value for key, value in actor.numpy_state().items()}
 
@@ -88,6 +101,57 @@ def test_compiled_loop_matches_the_vector_env(preset: str, seed: int) -> None:
     assert_identical(
         env_rollout(actor, environment, episodes), sleigh_rollout(actor, environment, episodes)
     )
+
+
+@pytest.mark.parametrize("layout", LAYOUTS, ids=["five", "three"])
+@pytest.mark.parametrize("wrappers", list(WRAPPERS))
+def test_compiled_loop_matches_the_vector_env_with_extras_and_wrappers(
+    layout: tuple[str, ...], wrappers: str
+) -> None:
+    rng = np.random.default_rng(len(layout) + len(wrappers))
+    environment = EnvironmentSpec.sleigh(
+        "high-speed", episode_seconds=SECONDS, observations=layout, wrappers=WRAPPERS[wrappers]
+    )
+    actor = _actor(3, scale=2.0, inputs=len(layout))
+    episodes = _episodes(rng, 5)
+    expected = env_rollout(actor, environment, episodes)
+    assert_identical(expected, sleigh_rollout(actor, environment, episodes))
+    assert expected[0].observations.shape == (201, len(layout))
+    # each trajectory depends on its own specification alone
+    assert_identical(expected[3:4], sleigh_rollout(actor, environment, episodes[3:4]))
+
+
+def test_an_episode_is_the_single_wrapped_env_seeded_with_its_disturbance_seed() -> None:
+    """The rollout's noise, latency and body are a single env's, reset with
+    ``disturbance_seed(seed)``; the actor sees the noisy observation, the reward the truth."""
+    layout, wrappers = LAYOUTS[0], WRAPPERS["all"]
+    environment = EnvironmentSpec.sleigh(
+        episode_seconds=5.0, observations=layout, wrappers=wrappers
+    )
+    actor = _actor(4, inputs=5)
+    spec = EpisodeSpec(seed=99, u_target=1.2, exploration=EXPLORATIONS[1])
+    (trajectory,) = sleigh_rollout(actor, environment, [spec])
+    env = SleighEnv(episode_seconds=5.0, observations=layout, wrappers=wrappers)
+    options = {"u_target": 1.2, "theta_target": 0.0, "initial_state": np.zeros(5)}
+    observation, info = env.reset(seed=disturbance_seed(99), options=options)
+    noise = draw_noise(spec.exploration, spec.seed, environment.steps)
+    np.testing.assert_array_equal(trajectory.observations[0], observation)
+    for t in range(environment.steps):
+        greedy = numpy_forward(actor, observation[None].astype(np.float64))[:, 0]
+        raw = explore(
+            greedy,
+            noise.replace[t : t + 1],
+            noise.replacement[t : t + 1],
+            noise.additive[t : t + 1],
+        )
+        observation, reward, *_, info = env.step(raw_to_env_action(raw, 4.0))
+        np.testing.assert_array_equal(trajectory.observations[t + 1], observation)
+        assert trajectory.rewards[t] == reward
+        assert trajectory.infos["torque"][t] == info["torque"]
+        true = tracking_reward(info["u"], 1.2, info["theta_error"], environment.task.reward)
+        assert reward == float(true)  # the reward is the true state's
+    exact = trajectory.infos["u"].astype(np.float32)
+    assert not np.array_equal(trajectory.observations[:, 0], exact)  # the actor saw noise
 
 
 def test_rollout_takes_the_compiled_loop_for_the_sleigh(monkeypatch: pytest.MonkeyPatch) -> None:
