@@ -10,7 +10,9 @@ import pytest
 
 from kutta.agents.checkpoint import Checkpoint, save_checkpoint
 from kutta.agents.networks import Actor
+from kutta.agents.policy_record import policy_record
 from kutta.envs import SleighEnv
+from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
 from kutta.experiments.track_checkpoint import (
     BUILTIN_PATHS,
@@ -86,3 +88,28 @@ def test_swimmer_tracks_with_the_actor_and_records_raw_outputs(tmp_path: FilePat
     # float32 env action: tau = 4 tanh(a / 4) to single precision.
     np.testing.assert_allclose(result.torque, 4.0 * np.tanh(result.raw_action / 4.0), atol=1e-6)
     assert np.all(np.isfinite(result.u))
+
+
+def test_a_five_input_policy_tracks_on_its_recorded_layout_and_disturbances(
+    tmp_path: FilePath,
+) -> None:
+    layout = ("u", "omega", "theta_e", "u_t", "v")
+    spec = EnvironmentSpec.sleigh(
+        observations=layout, wrappers={"latency": 2, "noise": {"std": {"v": 0.01}}}
+    )
+    actor = Actor(5)
+    actor.initialise(np.random.default_rng(4))
+    state = {"policy": policy_record(spec)}
+    save_checkpoint(tmp_path / "best", Checkpoint({"actor": actor.numpy_state()}, state))
+    result = track_checkpoint(
+        tmp_path / "best",
+        Path.line(length=50.0),
+        SpeedSchedule.parse("0:1.0"),
+        TrackingSettings(max_seconds=3.0),
+    )
+    assert result.raw_action is not None
+    assert result.raw_action.shape == (30,)
+    # the torque applied at step t is the one the actor gave two steps earlier
+    given = 4.0 * np.tanh(result.raw_action / 4.0)
+    np.testing.assert_array_equal(result.torque[:2], [0.0, 0.0])
+    np.testing.assert_allclose(result.torque[2:], given[:-2], atol=1e-6)
