@@ -48,8 +48,9 @@ class SleighEnv(SwimmingEnv):
     :class:`~kutta.envs.current.Current`), and any :class:`~kutta.envs.task.TaskConfig`
     field as a keyword (``u_target_range``, ``dt``, ``episode_seconds``, ``torque_limit``,
     ``reward``, ``observations``: the sleigh offers the extra ``v = b omega``, no fluid
-    force). Through ``gymnasium.make`` also ``wrappers``
-    (:func:`kutta.envs.wrappers.apply_wrappers`). All options: docs/environments.md.
+    force), and ``wrappers`` (:func:`kutta.envs.wrappers.apply_wrappers`' schema: through
+    ``gymnasium.make`` the Gymnasium wrappers, here and in :class:`SleighVectorEnv` the
+    same disturbances inside the task, draw for draw). All options: docs/environments.md.
     """
 
     def __init__(

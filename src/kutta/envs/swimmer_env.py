@@ -40,9 +40,10 @@ class SwimmerEnv(SwimmingEnv):
     steps per control step), ``current`` (an ambient water current,
     :class:`~kutta.envs.current.Current`), ``render_mode``, and any
     :class:`~kutta.envs.task.TaskConfig` field as a keyword (``u_target_range``, ``dt``,
-    ``episode_seconds``, ``torque_limit``, ``reward``, ``observations``). Through
-    ``gymnasium.make`` also ``wrappers`` (:func:`kutta.envs.wrappers.apply_wrappers`).
-    All options: docs/environments.md.
+    ``episode_seconds``, ``torque_limit``, ``reward``, ``observations``), and ``wrappers``
+    (:func:`kutta.envs.wrappers.apply_wrappers`' schema: through ``gymnasium.make`` the
+    Gymnasium wrappers, here and in :class:`SwimmerVectorEnv` the same disturbances inside
+    the task, draw for draw). All options: docs/environments.md.
     """
 
     def __init__(
@@ -61,7 +62,7 @@ class SwimmerEnv(SwimmingEnv):
 
 class SwimmerVectorEnv(SwimmingVectorEnv):
     """``num_envs`` swimmers in lock step (each with its own wake, stepped one after the
-    other); arguments as :class:`SwimmerEnv` (no ``render_mode`` or ``wrappers``)."""
+    other); arguments as :class:`SwimmerEnv` (no ``render_mode``)."""
 
     def __init__(
         self,

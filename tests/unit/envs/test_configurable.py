@@ -14,6 +14,7 @@ import kutta  # noqa: F401  (registers the environments)
 from kutta.agents.config import check_resolved, load_config
 from kutta.envs import RewardWeights, SleighEnv, TaskConfig, tracking_reward
 from kutta.envs.current import Current
+from kutta.envs.disturbances import LatencySettings, WrapperSettings
 from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.swimmer_env import SwimmerEnv, SwimmerVectorEnv
 from kutta.envs.wrappers import ActionLatency, BodyRandomization, SensorNoise, apply_wrappers
@@ -173,11 +174,9 @@ def test_kutta_train_takes_observations_wrappers_reward_and_current() -> None:
     assert spec.task.reward.speed_squared == 2.0
     assert spec.current == Current((0.1, 0.0))
     assert spec.task.observations == EXTRAS
-    assert spec.wrappers is not None and spec.wrappers.latency is not None
-    assert spec.wrappers.latency.steps == 2
-    assert EnvironmentSpec.swimmer(wrappers={"latency": 1}).wrappers == spec.wrappers.__class__(
-        latency=type(spec.wrappers.latency)(1)
-    )
+    assert spec.wrappers == WrapperSettings(latency=LatencySettings(2))
+    swimmer = EnvironmentSpec.swimmer(wrappers={"latency": 1})
+    assert swimmer.wrappers == WrapperSettings(latency=LatencySettings(1))
 
 
 def test_action_clipping_reported() -> None:
