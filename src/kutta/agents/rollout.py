@@ -313,7 +313,7 @@ def sleigh_rollout(
     weights = task.reward
     names = task.observations
     layout = np.array([SLEIGH_OBSERVATIONS.index(name) for name in names], dtype=np.int64)
-    coefficients = np.tile(equation_coefficients(environment.params), (batch, 1))
+    body_coefficients = None
     noise = np.zeros((batch, 0, len(names)))
     wrappers, latency = environment.wrappers, 0
     if wrappers is not None:
@@ -328,7 +328,8 @@ def sleigh_rollout(
             )
             for e in episodes
         ]
-        coefficients = np.array([equation_coefficients(d.params) for d in draws])  # type: ignore[arg-type]
+        if wrappers.randomize is not None:
+            body_coefficients = np.array([equation_coefficients(d.params) for d in draws])  # type: ignore[arg-type]
         if wrappers.noise is not None:
             noise = np.stack([d.noise for d in draws])
         latency = 0 if wrappers.latency is None else wrappers.latency.steps
@@ -339,10 +340,12 @@ def sleigh_rollout(
     torque = np.zeros((batch, steps))
     kinematics = np.zeros((STATE_SIZE, batch, steps + 1))
     theta_error = np.zeros((batch, steps + 1))
+    plain = names == OBSERVATION_FIELDS and noise.shape[1] == 0  # the paper's observation
     status, row = _sleigh_kernel(
         layers.parameters,
         layers.sizes,
-        coefficients,
+        equation_coefficients(environment.params),
+        body_coefficients,
         environment.params.constraint_distance,
         task.dt / environment.substeps,
         environment.substeps,
@@ -359,7 +362,7 @@ def sleigh_rollout(
         replace,
         replacement,
         additive,
-        layout,
+        None if plain else layout,
         noise,
         low,
         high,
@@ -468,7 +471,8 @@ def _write_observation(
 def _sleigh_kernel(
     params: np.ndarray,
     sizes: np.ndarray,
-    coefficients: np.ndarray,
+    coefficients: tuple[float, float, float, float, float],
+    body_coefficients: np.ndarray | None,
     constraint_distance: float,
     h: float,
     substeps: int,
@@ -480,7 +484,7 @@ def _sleigh_kernel(
     replace: np.ndarray,
     replacement: np.ndarray,
     additive: np.ndarray,
-    layout: np.ndarray,
+    layout: np.ndarray | None,
     noise: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
@@ -494,10 +498,15 @@ def _sleigh_kernel(
 ) -> tuple[int, int]:
     """B sleigh episodes of T steps with the actor in the loop, filling the output arrays.
 
+    The paper's task (``layout`` and ``body_coefficients`` None) keeps its own lines: numba
+    compiles a separate version for None arguments and drops the other branch, so the
+    default loop is the one it was before the layout and the wrappers existed.
+
     Args:
         params, sizes: the actor as :func:`~kutta.agents.networks.flatten` lays it out.
-        coefficients: (B, 5) float64, each body's
-            :func:`~kutta.sleigh.dynamics.equation_coefficients` (its episode's parameters).
+        coefficients: :func:`~kutta.sleigh.dynamics.equation_coefficients` of the sleigh.
+        body_coefficients: (B, 5) float64, each body's coefficients (its episode's
+            randomised parameters), or None: every body has ``coefficients``.
         constraint_distance: b, for the sway speed ``v = b omega`` (not randomised).
         h, substeps: RK4 step [s] and steps per control interval.
         torque_limit: ``tau_m``.
@@ -507,8 +516,10 @@ def _sleigh_kernel(
         u_target: (B,) float64 target speeds.
         targets: (T + 1, B) float64 theta_target in force from each step on.
         replace, replacement, additive: (T, B) bool, float64, float64 pre-drawn noise.
-        layout: (n,) int64 codes of the observation's components (:data:`SLEIGH_OBSERVATIONS`).
-        noise: (B, T + 1, n) float64 sensor noise of each observation, or (B, 0, n): none.
+        layout: (n,) int64 codes of the observation's components (:data:`SLEIGH_OBSERVATIONS`),
+            or None: the paper's ``(u, omega, theta_e, u_t)`` without noise.
+        noise: (B, T + 1, n) float64 sensor noise of each observation, or (B, 0, n): none
+            (read only with a ``layout``).
         low, high: (n,) float64 bounds of the observation space (the noisy clip).
         latency: the actuation latency [steps] (0: the action is applied at once).
         observations: (B, T + 1, n) float32 out.
@@ -542,9 +553,14 @@ def _sleigh_kernel(
             return _LEFT_ENVELOPE, 0
         error = _wrap(targets[0, b] - th)
         theta_error[b, 0] = error
-        seen = (u, w, error, u_target[b], constraint_distance)
-        if not _write_observation(observations, b, 0, layout, seen, noise, low, high):
-            return _LEFT_ENVELOPE, 0
+        if layout is None:  # the paper's layout (a branch numba prunes when compiling)
+            observations[b, 0, 0], observations[b, 0, 1] = np.float32(u), np.float32(w)
+            observations[b, 0, 2] = np.float32(error)
+            observations[b, 0, 3] = np.float32(u_target[b])
+        else:
+            seen = (u, w, error, u_target[b], constraint_distance)
+            if not _write_observation(observations, b, 0, layout, seen, noise, low, high):
+                return _LEFT_ENVELOPE, 0
     for t in range(steps):
         for b in range(batch):
             for k in range(inputs.size):  # the observation as the actor reads it
@@ -569,8 +585,11 @@ def _sleigh_kernel(
             held = torque_limit * action[b]  # |action| <= 1: the clip changes nothing
             torque[b, t] = held
             u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
-            body = coefficients[b]
-            co = (body[0], body[1], body[2], body[3], body[4])
+            if body_coefficients is None:  # pruned when compiling, as ``layout``
+                co = coefficients
+            else:
+                body = body_coefficients[b]
+                co = (body[0], body[1], body[2], body[3], body[4])
             for _ in range(substeps):
                 u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, co)
             state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4] = u, w, x, y, th
@@ -591,9 +610,15 @@ def _sleigh_kernel(
             )
             if targets[t + 1, b] != targets[t, b]:  # the next step's target (set_targets)
                 error = _wrap(targets[t + 1, b] - th)
-            seen = (u, w, error, u_target[b], constraint_distance)
-            if not _write_observation(observations, b, t + 1, layout, seen, noise, low, high):
-                left = True
+            if layout is None:
+                observations[b, t + 1, 0] = np.float32(u)
+                observations[b, t + 1, 1] = np.float32(w)
+                observations[b, t + 1, 2] = np.float32(error)
+                observations[b, t + 1, 3] = np.float32(u_target[b])
+            else:
+                seen = (u, w, error, u_target[b], constraint_distance)
+                if not _write_observation(observations, b, t + 1, layout, seen, noise, low, high):
+                    left = True
         if left:
             return _LEFT_ENVELOPE, t + 1
     return _DONE, steps

@@ -28,7 +28,7 @@ from kutta.agents.rollout import (
 )
 from kutta.envs.sleigh_env import SleighEnv
 from kutta.envs.spec import EnvironmentSpec
-from kutta.envs.task import tracking_reward
+from kutta.envs.task import OBSERVATION_FIELDS, tracking_reward
 from kutta.errors import ParameterError, SimulationError
 
 #: The module (``kutta.agents.rollout`` the attribute is the function).
@@ -42,11 +42,11 @@ EXPLORATIONS = (
     ExplorationSettings(epsilon=0.6, deviation=5.0),
 )
 SCHEDULE = HeadingSchedule((0.0, 4.0, 11.0), (0.0, 0.7, -0.4), (0.0, 0.05, -0.1))
-#: Observation layouts beyond the paper's: its four and v, and a reordered subset.
-LAYOUTS = (("u", "omega", "theta_e", "u_t", "v"), ("v", "theta_e", "u"))
+#: Observation layouts: the paper's four and v, a reordered subset, and the paper's own.
+LAYOUTS = (("u", "omega", "theta_e", "u_t", "v"), ("v", "theta_e", "u"), OBSERVATION_FIELDS)
 #: The wrappers, alone and together.
 WRAPPERS = {
-    "noise": {"noise": {"std": {"u": 0.05, "theta_e": 0.3, "v": 0.02}}},
+    "noise": {"noise": {"std": {"u": 0.05, "theta_e": 0.3}}},
     "latency": {"latency": 3},
     "randomize": {"randomize": {"mass": (0.6, 1.4), "inertia": (0.7, 1.3), "damping": (0.5, 2)}},
     "all": {"noise": 0.04, "latency": 1, "randomize": {}},
@@ -103,7 +103,7 @@ def test_compiled_loop_matches_the_vector_env(preset: str, seed: int) -> None:
     )
 
 
-@pytest.mark.parametrize("layout", LAYOUTS, ids=["five", "three"])
+@pytest.mark.parametrize("layout", LAYOUTS, ids=["five", "three", "paper"])
 @pytest.mark.parametrize("wrappers", list(WRAPPERS))
 def test_compiled_loop_matches_the_vector_env_with_extras_and_wrappers(
     layout: tuple[str, ...], wrappers: str
