@@ -315,7 +315,7 @@ def sleigh_rollout(
     layout = np.array([SLEIGH_OBSERVATIONS.index(name) for name in names], dtype=np.int64)
     body_coefficients = None
     noise = np.zeros((batch, 0, len(names)))
-    wrappers, latency = environment.wrappers, 0
+    wrappers, queue = environment.wrappers, None
     if wrappers is not None:
         draws = [
             draw_episode(
@@ -332,7 +332,8 @@ def sleigh_rollout(
             body_coefficients = np.array([equation_coefficients(d.params) for d in draws])  # type: ignore[arg-type]
         if wrappers.noise is not None:
             noise = np.stack([d.noise for d in draws])
-        latency = 0 if wrappers.latency is None else wrappers.latency.steps
+        if wrappers.latency is not None and wrappers.latency.steps > 0:
+            queue = np.zeros((wrappers.latency.steps, batch))
     low, high = (bound.astype(np.float64) for bound in observation_bounds(names))
     observations = np.zeros((batch, steps + 1, len(names)), dtype=np.float32)
     actions = np.zeros((batch, steps))
@@ -366,7 +367,7 @@ def sleigh_rollout(
         noise,
         low,
         high,
-        latency,
+        queue,
         observations,
         actions,
         rewards,
@@ -488,7 +489,7 @@ def _sleigh_kernel(
     noise: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
-    latency: int,
+    queue: np.ndarray | None,
     observations: np.ndarray,
     actions: np.ndarray,
     rewards: np.ndarray,
@@ -498,9 +499,10 @@ def _sleigh_kernel(
 ) -> tuple[int, int]:
     """B sleigh episodes of T steps with the actor in the loop, filling the output arrays.
 
-    The paper's task (``layout`` and ``body_coefficients`` None) keeps its own lines: numba
-    compiles a separate version for None arguments and drops the other branch, so the
-    default loop is the one it was before the layout and the wrappers existed.
+    The paper's task (``layout``, ``body_coefficients`` and ``queue`` None) keeps its own
+    lines: numba compiles a separate version for None arguments and drops the other
+    branches, so the default loop is the one it was before the layout and the wrappers
+    existed.
 
     Args:
         params, sizes: the actor as :func:`~kutta.agents.networks.flatten` lays it out.
@@ -521,7 +523,8 @@ def _sleigh_kernel(
         noise: (B, T + 1, n) float64 sensor noise of each observation, or (B, 0, n): none
             (read only with a ``layout``).
         low, high: (n,) float64 bounds of the observation space (the noisy clip).
-        latency: the actuation latency [steps] (0: the action is applied at once).
+        queue: (k, B) float64 zeros, the FIFO of a latency of k >= 1 steps (a ring, filled
+            in place), or None: each action is applied at once.
         observations: (B, T + 1, n) float32 out.
         actions, rewards, torque: (B, T) float64 out (raw actions, eq. 13, torques).
         kinematics: (5, B, T + 1) float64 out, (u, omega, x, y, theta).
@@ -540,8 +543,7 @@ def _sleigh_kernel(
     output = np.empty(sizes[sizes.size - 1])
     scaled = np.empty(batch)
     action = np.empty(batch)
-    queue = np.zeros((max(latency, 1), batch))  # the latency's FIFO, a ring: zeros first
-    head = 0
+    head = 0  # the oldest entry of the latency's queue
     state = initial.copy()
     for b in range(batch):
         u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
@@ -574,24 +576,25 @@ def _sleigh_kernel(
         for b in range(batch):
             if not math.isfinite(action[b]):  # checked when given, as the latency does
                 return _NON_FINITE_ACTION, t
-        if latency > 0:  # apply the action given `latency` steps ago, queue this one
+        if queue is not None:  # apply the action given `latency` steps ago, queue this one
             for b in range(batch):
                 given = action[b]
                 action[b] = queue[head, b]
                 queue[head, b] = given
-            head = (head + 1) % latency
+            head = (head + 1) % queue.shape[0]
         left = False
         for b in range(batch):
             held = torque_limit * action[b]  # |action| <= 1: the clip changes nothing
             torque[b, t] = held
             u, w, x, y, th = state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4]
             if body_coefficients is None:  # pruned when compiling, as ``layout``
-                co = coefficients
+                for _ in range(substeps):
+                    u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, coefficients)
             else:
                 body = body_coefficients[b]
                 co = (body[0], body[1], body[2], body[3], body[4])
-            for _ in range(substeps):
-                u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, co)
+                for _ in range(substeps):
+                    u, w, x, y, th = rk4_step(u, w, x, y, th, held, held, held, h, co)
             state[b, 0], state[b, 1], state[b, 2], state[b, 3], state[b, 4] = u, w, x, y, th
             kinematics[0, b, t + 1], kinematics[1, b, t + 1] = u, w
             kinematics[2, b, t + 1], kinematics[3, b, t + 1] = x, y
