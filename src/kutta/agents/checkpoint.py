@@ -38,7 +38,8 @@ import torch
 
 from kutta.agents.buffer import ReplayBuffer
 from kutta.agents.fitting import AdamState
-from kutta.agents.networks import STATE_SIZE, StateDict
+from kutta.agents.networks import StateDict
+from kutta.envs.task import OBSERVATION_FIELDS
 from kutta.errors import ParameterError
 from kutta.fileio import load_npz, read_json_object, save_npz, write_json
 
@@ -142,7 +143,7 @@ def load_checkpoint(directory: str | os.PathLike[str]) -> Checkpoint:
     for key, value in load_npz(source / "weights.npz").items():
         role, _, name = key.partition(".")
         networks.setdefault(role, {})[name] = value
-    inputs = _recorded_inputs(state, source)
+    inputs = len(recorded_observation(state, source / "state.json"))
     _check_networks(source / "weights.npz", networks, inputs)
     optimizers: dict[str, AdamState] = {}
     if (source / "optimizer.npz").is_file():
@@ -179,19 +180,24 @@ def _vector(array: np.ndarray) -> np.ndarray:
     return np.asarray(array, dtype=np.float64)
 
 
-def _recorded_inputs(state: dict[str, Any], source: Path) -> int:
-    """The state size of the checkpoint's networks: the length of the observation its
-    ``policy`` entry records (the paper's 4 for a checkpoint that records none)."""
+def recorded_observation(state: dict[str, Any], source: str | os.PathLike[str]) -> tuple[str, ...]:
+    """The observation layout a checkpoint's ``state.json`` records in its ``policy`` entry:
+    the names its networks read, in order (the paper's four for a checkpoint that records
+    none). :func:`~kutta.agents.policy_record.read_policy_record` checks the names.
+
+    Raises:
+        ParameterError: naming ``source``, if the entry is not a non-empty list.
+    """
     entry = state.get("policy")
     observation = entry.get("observation") if isinstance(entry, dict) else None
     if observation is None:
-        return STATE_SIZE
+        return OBSERVATION_FIELDS
     if not isinstance(observation, list) or not observation:
         raise ParameterError(
-            f"{source / 'state.json'}: the policy's observation must be a non-empty list of "
-            f"names, got {observation!r}"
+            f"{source}: the policy's observation must be a non-empty list of names, "
+            f"got {observation!r}"
         )
-    return len(observation)
+    return tuple(str(name) for name in observation)
 
 
 def _check_networks(path: Path, networks: dict[str, StateDict], inputs: int) -> None:

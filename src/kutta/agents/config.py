@@ -22,6 +22,7 @@ from typing import Any
 import tomli_w
 
 from kutta import checks
+from kutta.agents.checkpoint import recorded_observation
 from kutta.agents.curriculum import Curriculum, HeadingCurriculum
 from kutta.agents.dpg import DPGSettings
 from kutta.agents.exploration import ExplorationSettings
@@ -239,16 +240,6 @@ class TrainConfig:
         object.__setattr__(self, "evaluation_targets", targets)
 
 
-def recorded_observation(state: Mapping[str, Any]) -> tuple[str, ...]:
-    """The observation layout a checkpoint's ``state.json`` records (its ``policy`` entry);
-    the paper's for a checkpoint that records none."""
-    entry = state.get("policy")
-    observation = entry.get("observation") if isinstance(entry, Mapping) else None
-    if isinstance(observation, list):
-        return tuple(str(name) for name in observation)
-    return OBSERVATION_FIELDS
-
-
 def check_resolved(config: TrainConfig) -> None:
     """Check what a run will use before it writes anything, naming the config key.
 
@@ -281,7 +272,8 @@ def check_resolved(config: TrainConfig) -> None:
                 f"init.checkpoint: {where} is not a checkpoint (a directory with weights.npz "
                 "and state.json, e.g. RUN/checkpoints/best)"
             )
-        layout = recorded_observation(read_json_object(where / "state.json", "checkpoint state"))
+        state = read_json_object(where / "state.json", "checkpoint state")
+        layout = recorded_observation(state, where / "state.json")
         if layout != spec.task.observations:
             raise ParameterError(
                 f"init.checkpoint: {where} holds networks of the observation {list(layout)}, "

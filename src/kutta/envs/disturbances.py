@@ -83,6 +83,10 @@ class NoiseSettings:
             std = checks.non_negative("wrappers.noise.std", self.std)
         object.__setattr__(self, "std", std)
 
+    def __hash__(self) -> int:  # the mapping form holds a dict: hash its items
+        std = self.std
+        return hash(tuple(sorted(std.items())) if isinstance(std, Mapping) else std)
+
     def deviations(self, names: tuple[str, ...]) -> np.ndarray:
         """(n,) float64 deviations of an observation of the components ``names``.
 

@@ -84,7 +84,7 @@ class TaskRunner:
         self._ranges: dict[str, tuple[float, float]] = {}
         #: Each body's parameters in this episode (with the randomisation), else None.
         self.body_params: list[SleighParams | SwimmerParams] | None = None
-        self._nominal: SleighParams | SwimmerParams = SleighParams.low_speed()
+        self._nominal: SleighParams | SwimmerParams | None = None
         if wrappers is not None:
             self._configure(wrappers)
 
@@ -143,9 +143,10 @@ class TaskRunner:
                 f"reset needs {size} generators (one per body), got {len(generators)}"
             )
         self._generators = generators
-        if generators is not None and self.body_params is not None:
+        nominal = self._nominal
+        if generators is not None and self.body_params is not None and nominal is not None:
             for index, generator in enumerate(generators):  # before u_t: the wrapper's order
-                params = randomized_body(self._nominal, self._ranges, generator)
+                params = randomized_body(nominal, self._ranges, generator)
                 self.backend.set_body_params(index, params)
                 self.body_params[index] = params
         low, high = self._range
