@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from kutta import checks
-from kutta.envs.swimming_env import SwimmingEnv
 from kutta.errors import ParameterError
 from kutta.experiments.station_run import StationResult, keep_station, validate_transient
 from kutta.experiments.track_checkpoint import ActorPolicy, TrackingSettings, tracking_environment
@@ -88,7 +87,7 @@ def station_checkpoint(
     settings = settings if settings is not None else TrackingSettings()
     validate_transient(transient, settings.max_seconds, "--transient")
     loaded, chosen = tracking_environment(checkpoint, settings)
-    env = SwimmingEnv(chosen.spec.make_backend(1), chosen.spec.task)
+    env = chosen.spec.make_env()  # the policy's layout and training disturbances
     policy = ActorPolicy(loaded)
     result = keep_station(env, policy, params, settings.max_seconds, transient, settings.seed)
     env.close()
