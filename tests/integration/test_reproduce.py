@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from kutta.cli import app
 from kutta.errors import ParameterError
 from kutta.experiments.budgets import Budget, budget
-from kutta.experiments.reproduce import STAGES, reproduce
+from kutta.experiments.reproduce import STAGES, default_stages, reproduce
 
 #: The smallest budget that exercises every stage (seconds of work, not a result).
 TINY = Budget(
@@ -49,7 +49,8 @@ def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Pat
     out = tmp_path / "repro"
     messages: list[str] = []
     report = reproduce(out, TINY, log=messages.append)
-    for stage in STAGES:
+    assert default_stages(TINY) == tuple(s for s in STAGES if s != "baselines")
+    for stage in default_stages(TINY):
         marker = json.loads((out / stage / "stage.json").read_text())
         assert marker["budget"] == "tiny"
     text = report.read_text()
@@ -84,7 +85,7 @@ def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Pat
     reproduce(out, TINY, log=messages.append)
     reran = [m for m in messages if m.endswith("running")]
     assert reran == ["[fig678] running", "[fig9] running"]
-    assert sum("reused" in m for m in messages) == len(STAGES) - 2
+    assert sum("reused" in m for m in messages) == len(default_stages(TINY)) - 2
 
 
 def test_budgets_and_refusals() -> None:
@@ -102,3 +103,62 @@ def test_budgets_and_refusals() -> None:
     result = runner.invoke(app, ["reproduce", "--stage", "fig4"])
     assert result.exit_code == 2
     assert "unknown stage(s) ['fig4']" in result.stderr
+
+
+def test_the_baselines_stage_is_on_by_default_with_the_full_budget_only() -> None:
+    assert "baselines" in default_stages(budget("full"))
+    assert "baselines" not in default_stages(budget("quick"))
+    assert "baselines" in default_stages(budget("quick"), baselines=True)
+    assert "baselines" not in default_stages(budget("full"), baselines=False)
+    result = CliRunner().invoke(app, ["reproduce", "--stage", "fig2", "--no-baselines"])
+    assert result.exit_code != 0
+    assert "not with --stage" in result.output
+
+
+@pytest.mark.slow
+def test_the_baselines_stage_compares_every_controller(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A tiny baselines stage: gait, SB3 TD3/SAC and the pipeline's policies on one grid."""
+    from kutta.baselines import config as baseline_config
+    from kutta.experiments import budgets, gait
+    from kutta.experiments.controller_grid import EvaluationGrid
+
+    tiny_sb3 = baseline_config.BaselineBudget("quick", 200, 4, 1, 1, 20, 1, 1)
+    monkeypatch.setitem(baseline_config.BUDGETS, "quick", tiny_sb3)
+    tiny_search = gait.GaitSearchSettings(
+        targets=(1.0,),
+        amplitudes=(1.0, 2.0),
+        frequencies=(1.0,),
+        gains=(1.0,),
+        rounds=1,
+        episodes=((101, 0.0),),
+        episode_seconds=20.0,
+        step_time=10.0,
+    )
+    monkeypatch.setattr(gait, "GaitSearchSettings", lambda: tiny_search)
+    tiny_grid = EvaluationGrid(
+        speeds=(1.0,), heading_steps=(), seeds=(0,), episode_seconds=20.0, transient=10.0
+    )
+    monkeypatch.setattr(budgets.Budget, "grid", lambda self: tiny_grid)
+    out = tmp_path / "repro"
+    stages = ("fig3", "surrogate", "swimmer", "baselines")
+    reproduce(out, TINY, log=lambda _: None, stages=stages)
+    summary = json.loads((out / "baselines" / "stage.json").read_text())["summary"]
+    controllers = set(summary["grid"]["controllers"])
+    assert controllers == {
+        "low-surrogate-s0",
+        "transfer-low-s0",
+        "direct-s0",
+        "tuned-gait",
+        "td3-surrogate-s0",
+        "td3-fine-tuned-s0",
+        "sac-surrogate-s0",
+        "sac-fine-tuned-s0",
+    }, controllers
+    assert summary["sb3"]["td3-s0"]["surrogate"]["env_steps"] == 200
+    assert summary["sb3"]["sac-s0"]["fine-tuned"]["env_steps"] == 20
+    assert set(summary["grid"]["wins"]) == {"u1", "all"}
+    text = (out / "report.md").read_text()
+    assert "Controllers on one evaluation grid on the swimmer" in text
+    assert "Who wins each case" in text

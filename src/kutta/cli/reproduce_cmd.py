@@ -37,6 +37,14 @@ def reproduce(
     progress: Annotated[
         bool, typer.Option("--progress/--no-progress", help="Progress bars inside the stages.")
     ] = True,
+    baselines: Annotated[
+        bool | None,
+        typer.Option(
+            "--baselines/--no-baselines",
+            help="Run the baselines stage (tuned gait, SB3 TD3 / SAC on one evaluation grid; "
+            "beyond the paper). Default: on with --full, off with --quick.",
+        ),
+    ] = None,
     executor: ExecutorOption = "auto",
     workers: WorkersOption = None,
     address: AddressOption = None,
@@ -48,17 +56,21 @@ def reproduce(
     it stopped. Independent runs of a stage share the executor's workers.
     """
     from kutta.experiments.budgets import budget
-    from kutta.experiments.reproduce import STAGES
+    from kutta.experiments.reproduce import STAGES, default_stages
     from kutta.experiments.reproduce import reproduce as run_pipeline
 
     if quick and full:
         raise ParameterError("choose one of --quick and --full, not both")
-    stages = tuple(stage) if stage else STAGES
+    if stage and baselines is not None:
+        raise ParameterError(
+            "--baselines/--no-baselines choose the default stages: not with --stage"
+        )
+    chosen = budget("full" if full else "quick")
+    stages = tuple(stage) if stage else default_stages(chosen, baselines)
     unknown = [name for name in stages if name not in STAGES]
     if unknown:
         raise ParameterError(f"unknown stage(s) {unknown}; allowed: {', '.join(STAGES)}")
     checks.output_directory("--out", out)
-    chosen = budget("full" if full else "quick")
     with open_executor(executor, workers, address) as runner:
         report = run_pipeline(out, chosen, runner, log=typer.echo, stages=stages, progress=progress)
     print_json({"report": str(report), "budget": chosen.name, "stages": list(stages)})

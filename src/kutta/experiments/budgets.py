@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 from kutta import checks
 from kutta.errors import ParameterError
+
+if TYPE_CHECKING:
+    from kutta.experiments.controller_grid import EvaluationGrid
 
 #: Names of the budgets.
 BUDGETS = ("quick", "full")
@@ -29,6 +33,12 @@ class Budget:
         tracking_seconds: longest simulated time of a path-tracking run [s].
         evaluation_seconds: length of each deterministic evaluation episode [s] (the
             paper's 100 s from rest; the first half is dropped as transient).
+        baseline_budget: the SB3 baselines' budget (``kutta.baselines.config``: ``quick``,
+            ``full``) of the ``baselines`` stage.
+        baselines_by_default: whether ``kutta reproduce`` runs the ``baselines`` stage
+            when no stages are named (``--baselines/--no-baselines`` overrides it).
+        grid_seeds: seeds of the ``baselines`` stage's evaluation grid (the first of
+            the default grid's 0, 1, 2).
     """
 
     name: str
@@ -40,6 +50,9 @@ class Budget:
     swimmer_updates: int
     tracking_seconds: float
     evaluation_seconds: float = 100.0
+    baseline_budget: str = "quick"
+    baselines_by_default: bool = False
+    grid_seeds: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -54,9 +67,22 @@ class Budget:
             checks.positive_int(field, getattr(self, field))
         checks.positive("tracking_seconds", self.tracking_seconds)
         checks.positive("evaluation_seconds", self.evaluation_seconds)
+        checks.positive_int("grid_seeds", self.grid_seeds)
+        if self.baseline_budget not in ("quick", "full"):
+            raise ParameterError(
+                f"baseline_budget must be quick or full, got {self.baseline_budget!r}"
+            )
         starts = self.curriculum_starts
         if starts[0] != 0 or any(b <= a for a, b in itertools.pairwise(starts)):
             raise ParameterError(f"curriculum_starts must rise from 0, got {starts}")
+
+    def grid(self) -> EvaluationGrid:
+        """The evaluation grid of the ``baselines`` stage: the default one's targets, the
+        first ``grid_seeds`` of its seeds."""
+        from kutta.experiments.controller_grid import DEFAULT_GRID, EvaluationGrid
+
+        seeds = tuple(range(self.grid_seeds))
+        return EvaluationGrid(**{**DEFAULT_GRID.describe(), "seeds": seeds})
 
     def as_dict(self) -> dict[str, object]:
         """A TOML/JSON-ready dictionary."""
@@ -67,7 +93,19 @@ class Budget:
 #: that runs the whole pipeline in minutes (``quick``, the README's main job), one a row with
 #: the fields in order: name, seeds, surrogate_iterations, curriculum_starts, evaluate_every,
 #: swimmer_trajectories, swimmer_updates, tracking_seconds.
-FULL = Budget("full", 3, 3000, (0, 500, 1000, 1500, 2500), 10, 150, 50, 300.0)
+FULL = Budget(
+    "full",
+    3,
+    3000,
+    (0, 500, 1000, 1500, 2500),
+    10,
+    150,
+    50,
+    300.0,
+    baseline_budget="full",
+    baselines_by_default=True,
+    grid_seeds=3,
+)
 QUICK = Budget("quick", 1, 120, (0, 20, 40, 60, 100), 5, 8, 25, 150.0)
 
 

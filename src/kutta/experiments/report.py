@@ -254,6 +254,8 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
                 for m, b in zip(metrics, burst, strict=True)
             ]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "baselines" in found:
+        lines += _baselines_section(found["baselines"])
     if "fig9" in found:
         lines += [
             "",
@@ -277,4 +279,39 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
                 )
             ]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _baselines_section(record: dict[str, Any]) -> list[str]:
+    """The controllers of the ``baselines`` stage on the swimmer's grid, and who wins."""
+    summary = record["summary"]
+    grid = summary["grid"]
+    lines = [
+        "",
+        "## Controllers on one evaluation grid on the swimmer (beyond the paper)",
+        "",
+        f"Stage wall time {record['seconds']:.0f} s (not part of the pipeline's). "
+        f"{grid['episodes_per_controller']} episodes per controller (docs/evaluation.md); "
+        "reward per step of eq. (13) with the paper's weights, steady speed error after the "
+        "transient, mean abs(theta_e).",
+        "",
+        "| controller | reward per step | mean abs relative speed error | mean abs theta_e [rad] |",
+        "|---|---|---|---|",
+    ]
+    for name, row in grid["controllers"].items():
+        lines.append(
+            f"| {name} | {row['reward_per_step']:.4f} | "
+            f"{_fmt(row.get('abs_relative_speed_error'))} | {_fmt(row.get('heading_error'))} |"
+        )
+    if "win_table" in grid:
+        lines += ["", "Who wins each case:", "", grid["win_table"].rstrip("\n")]
+    costs = [
+        f"{name} {stage}: {run['env_steps']} environment steps, {run['gradient_steps']} "
+        f"gradient steps, {run['wall_seconds']:.0f} s"
+        for name, per_stage in summary.get("sb3", {}).items()
+        for stage, run in per_stage.items()
+        if run.get("wall_seconds") is not None
+    ]
+    if costs:
+        lines += ["", "SB3 budgets: " + "; ".join(costs) + "."]
     return lines

@@ -15,7 +15,10 @@ last checkpoint):
    run, the swimmer's runs start during the ``surrogate`` stage, each as soon as its
    input exists (the direct runs at once), so no worker idles while work is left;
 6. ``fig678``: the swimmer policies before and after fine-tuning, and the baseline;
-7. ``fig9``: path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer.
+7. ``fig9``: path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer;
+8. ``baselines`` (beyond the paper; on by default with the full budget only): the tuned
+   gait and stock SB3 TD3 / SAC beside the pipeline's policies on one evaluation grid on
+   the swimmer (:mod:`.baselines_stage`). Its wall time is reported on its own.
 
 ``report.md`` sets each of the paper's numbers beside kutta's (:mod:`.report`).
 """
@@ -27,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from kutta._version import __version__
+from kutta.experiments.baselines_stage import STAGE as BASELINES_STAGE
 from kutta.experiments.budgets import Budget
 from kutta.experiments.context import Context
 from kutta.experiments.progress import StageClock
@@ -37,6 +41,13 @@ from kutta.parallel.executors import Executor, InProcessExecutor
 
 #: Stage names in the order they run.
 STAGES = tuple(STAGE_FUNCTIONS)
+
+
+def default_stages(budget: Budget, baselines: bool | None = None) -> tuple[str, ...]:
+    """Every stage, the ``baselines`` stage only if ``baselines`` (default: the budget's
+    ``baselines_by_default``)."""
+    run = budget.baselines_by_default if baselines is None else baselines
+    return tuple(name for name in STAGES if run or name != BASELINES_STAGE)
 
 
 def run_stage(context: Context, name: str, stage: Callable[[Context], dict[str, Any]]) -> bool:
@@ -71,16 +82,17 @@ def reproduce(
     budget: Budget,
     executor: Executor | None = None,
     log: Callable[[str], None] = print,
-    stages: tuple[str, ...] = STAGES,
+    stages: tuple[str, ...] | None = None,
     progress: bool = False,
 ) -> Path:
     """Run the pipeline's ``stages`` into ``out`` and write ``out/report.md``; return its path.
 
+    ``stages`` defaults to :func:`default_stages` of ``budget``.
+
     ``progress`` shows a bar inside each stage (training iterations, evaluations).
     """
-    context = Context(
-        Path(out), budget, executor or InProcessExecutor(), log, tuple(stages), progress
-    )
+    stages = default_stages(budget) if stages is None else tuple(stages)
+    context = Context(Path(out), budget, executor or InProcessExecutor(), log, stages, progress)
     context.out.mkdir(parents=True, exist_ok=True)
     write_json(context.out / "budget.json", {"budget": budget.as_dict(), "stages": list(stages)})
     for name in stages:

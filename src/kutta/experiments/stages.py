@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from kutta.agents.config import CURVE_TARGETS, EVALUATION_TARGETS, TrainConfig, load_config
-from kutta.experiments import runs
+from kutta.experiments import baselines_stage, runs
 from kutta.experiments.context import Context
 from kutta.experiments.progress import TrainingProgress
 from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
@@ -369,4 +369,5 @@ STAGES: dict[str, Callable[[Context], dict[str, Any]]] = {
     "swimmer": swimmer,
     "fig678": fig678,
     "fig9": fig9,
+    baselines_stage.STAGE: baselines_stage.baselines,
 }
