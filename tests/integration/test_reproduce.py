@@ -149,6 +149,7 @@ def test_the_baselines_stage_compares_every_controller(
     assert controllers == {
         "low-surrogate-s0",
         "transfer-low-s0",
+        "transfer-low-s0-grid-selected",
         "direct-s0",
         "tuned-gait",
         "td3-surrogate-s0",
@@ -156,6 +157,9 @@ def test_the_baselines_stage_compares_every_controller(
         "sac-surrogate-s0",
         "sac-fine-tuned-s0",
     }, controllers
+    selection = summary["selection"]["transfer-low-s0"]
+    assert selection["chosen"] in selection["scores"]
+    assert {"best", "final"} <= set(selection["scores"])
     assert summary["sb3"]["td3-s0"]["surrogate"]["env_steps"] == 200
     assert summary["sb3"]["sac-s0"]["fine-tuned"]["env_steps"] == 20
     assert set(summary["grid"]["wins"]) == {"u1", "all"}

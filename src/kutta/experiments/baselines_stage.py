@@ -5,7 +5,9 @@ stage it searches the tuned sine gait (:mod:`kutta.experiments.gait`) and trains
 stable-baselines3 TD3 and SAC (:mod:`kutta.baselines`) for each seed, each then fine-tuned
 on the swimmer; then every controller -- the paper pipeline's surrogate policy (the transfer
 without fine-tuning) and its fine-tuned policy, the direct-RL policy, the gait, and each SB3
-learner before and after fine-tuning -- runs on one evaluation grid on the swimmer
+learner before and after fine-tuning, and the fine-tuned policy chosen among its run's
+checkpoints on the selection grid instead of by one exploratory episode -- runs on one
+evaluation grid on the swimmer
 (:mod:`kutta.experiments.controller_grid`), and the summary says per target who wins.
 
 The stage resumes: a finished SB3 run (its ``checkpoints/final``) is reused, a partial one
@@ -116,6 +118,32 @@ def _pipeline_policies(context: Context) -> dict[str, Path]:
     return found
 
 
+def _selected(context: Context, summary: dict[str, Any]) -> dict[str, Path]:
+    """Each fine-tuned pipeline policy chosen on the selection grid instead of by one
+    exploratory episode: among its run's ``best``, ``final`` and kept ``iteration-*``
+    checkpoints (:func:`~kutta.experiments.controller_grid.select_best`)."""
+    from kutta.envs.spec import EnvironmentSpec
+    from kutta.experiments.controller_grid import select_best
+
+    chosen: dict[str, Path] = {}
+    summary["selection"] = {}
+    for seed in range(context.budget.seeds):
+        name = runs.run_name(runs.transfer_family("low"), seed)
+        folder = context.out / runs.SWIMMER_STAGE / name / "checkpoints"
+        candidates = [folder / "best", folder / "final"]
+        candidates += sorted(p for p in folder.glob("iteration-*") if p.is_dir())
+        candidates = [c for c in candidates if c.is_dir()]
+        if not candidates:
+            continue
+        selection = select_best(candidates, EnvironmentSpec.swimmer(), executor=context.executor)
+        chosen[f"{name}-grid-selected"] = selection.best
+        summary["selection"][name] = {
+            "chosen": selection.best.name,
+            "scores": {path.name: score for path, score in selection.scores},
+        }
+    return chosen
+
+
 def baselines(context: Context) -> dict[str, Any]:
     """The gait search, the SB3 runs and every controller on the swimmer's grid."""
     from kutta.envs.spec import EnvironmentSpec
@@ -145,7 +173,8 @@ def baselines(context: Context) -> dict[str, Any]:
         f"{job[0]}-s{job[1]}": record for job, record in zip(jobs, trained, strict=True)
     }
     controllers: list[Any] = []
-    for name, checkpoint in _pipeline_policies(context).items():
+    policies = {**_pipeline_policies(context), **_selected(context, summary)}
+    for name, checkpoint in policies.items():
         controllers.append(PolicyController(Policy.load(checkpoint), name))
     gait = load_gait(gait_dir / "gait.json")
     gait.name = "tuned-gait"
