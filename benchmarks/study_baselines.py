@@ -20,13 +20,44 @@ import time
 from pathlib import Path
 from typing import Any
 
-from kutta.agents.config import EVALUATION_TARGETS, EnvironmentConfig
+import numpy as np
+
+from kutta.agents.config import EVALUATION_SEED, EVALUATION_TARGETS, EnvironmentConfig
 from kutta.baselines.config import baseline_budget
 from kutta.baselines.training import BaselineRun, fine_tune_sb3, train_sb3
+from kutta.envs.spec import EnvironmentSpec
 from kutta.experiments.evaluation import evaluate_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 FITTED = ROOT / "configs" / "surrogates" / "kutta-low-speed.toml"
+
+
+def _metrics_of_any_policy(run: BaselineRun, backend: str, sleigh_params: str) -> list[Any]:
+    """What evaluate_policy reports, for a policy of other network sizes (no kutta actor):
+    the same episodes from rest, with the mean u over the last 50 s."""
+    if backend == "sleigh":
+        spec = EnvironmentSpec.sleigh(sleigh_params)
+    else:
+        spec = EnvironmentSpec.swimmer()
+    metrics = []
+    for target in EVALUATION_TARGETS:
+        env = spec.make_vector_env(1)
+        observation, _ = env.reset(seed=EVALUATION_SEED, options={"u_target": target})
+        rewards, speeds = [], []
+        for _ in range(spec.steps):
+            observation, reward, _, _, _ = env.step(run.policy(observation))
+            rewards.append(float(reward[0]))
+            speeds.append(float(observation[0, 0]))
+        half = len(rewards) // 2
+        metrics.append(
+            {
+                "u_target": target,
+                "reward_per_step": float(np.mean(rewards)),
+                "reward_per_step_after_transient": float(np.mean(rewards[half:])),
+                "mean_u": float(np.mean(speeds[half:])),
+            }
+        )
+    return metrics
 
 
 def evaluate(run: BaselineRun, sleigh_params: str) -> dict[str, Any]:
@@ -34,19 +65,22 @@ def evaluate(run: BaselineRun, sleigh_params: str) -> dict[str, Any]:
     result: dict[str, Any] = {}
     for backend in ("sleigh", "swimmer"):
         started = time.perf_counter()
-        report = evaluate_policy(
-            run.checkpoint,
-            backend,
-            list(EVALUATION_TARGETS),
-            sleigh_params if backend == "sleigh" else None,
-        )
+        if run.policy.actor is None:
+            metrics = _metrics_of_any_policy(run, backend, sleigh_params)
+        else:
+            metrics = evaluate_policy(
+                run.checkpoint,
+                backend,
+                list(EVALUATION_TARGETS),
+                sleigh_params if backend == "sleigh" else None,
+            ).metrics
         result[backend] = {
             f"{m['u_target']:g}": {
                 "reward_per_step": round(float(m["reward_per_step"] or 0.0), 4),
                 "after_transient": round(float(m["reward_per_step_after_transient"] or 0.0), 4),
                 "mean_u": round(float(m["mean_u"] or 0.0), 3),
             }
-            for m in report.metrics
+            for m in metrics
         }
         result[backend]["seconds"] = round(time.perf_counter() - started, 1)
     return result
