@@ -41,7 +41,7 @@ NEnvsOption = Annotated[int | None, typer.Option(help="Bodies stepped together."
 GradientOption = Annotated[
     int | None, typer.Option(help="Gradient steps per update (-1: one per transition).")
 ]
-ProgressOption = Annotated[bool, typer.Option(help="Show a progress bar.")]
+ProgressOption = Annotated[bool | None, typer.Option(help="Show a progress bar [default: yes].")]
 
 
 @baseline_app.command("train", short_help="Train SB3 TD3 or SAC on the sleigh surrogate.")
@@ -52,18 +52,23 @@ def train(
     steps: Annotated[
         int | None, typer.Option(help="Environment steps [default: the budget's].")
     ] = None,
-    seed: Annotated[int, typer.Option(help="Seed (SB3, and body i gets seed + i).")] = 0,
+    seed: Annotated[
+        int | None, typer.Option(help="Seed (SB3; body i gets seed + i) [default: 0].")
+    ] = None,
     params: Annotated[
-        str,
-        typer.Option(help="Surrogate: sleigh preset (low-speed, high-speed) or a .toml fit."),
-    ] = "low-speed",
+        str | None,
+        typer.Option(
+            help="Surrogate: sleigh preset (low-speed, high-speed) or a .toml fit "
+            "[default: low-speed]."
+        ),
+    ] = None,
     budget: Annotated[str, typer.Option(help="quick or full: steps, n_envs, updates.")] = "quick",
     n_envs: NEnvsOption = None,
     train_freq: Annotated[int | None, typer.Option(help="Vector steps between updates.")] = None,
     gradient_steps: GradientOption = None,
     config: Annotated[Path | None, typer.Option(help="TOML file of settings.")] = None,
     set_: SetOption = None,
-    progress: ProgressOption = True,
+    progress: ProgressOption = None,
 ) -> None:
     """Train stock SB3 TD3 or SAC on the surrogate at the u_t range the paper's curriculum
     ends on, with the paper's 5 x 40 ReLU networks; the actor is saved as a kutta checkpoint
@@ -73,7 +78,7 @@ def train(
     checks.output_directory("--out", out)
     if config is not None:
         checks.input_file("--config", config)
-    if params.endswith(".toml") or "/" in params:
+    if params is not None and (params.endswith(".toml") or "/" in params):
         checks.input_file("--params", params)
     base = dataclasses.replace(BaselineConfig(), **baseline_budget(budget).surrogate_changes())
     flags = _given(
@@ -85,7 +90,8 @@ def train(
         gradient_steps=gradient_steps,
         progress_bar=progress,
     )
-    flags["environment.sleigh_params"] = params
+    if params is not None:
+        flags["environment.sleigh_params"] = params
     overrides = [*_overrides(flags), *(set_ or [])]
     _run(load_baseline_config(config, overrides, base), out)
 
@@ -107,7 +113,7 @@ def fine_tune(
         int | None, typer.Option(help="Steps with the loaded policy before any update.")
     ] = None,
     set_: SetOption = None,
-    progress: ProgressOption = True,
+    progress: ProgressOption = None,
 ) -> None:
     """Continue a baseline's actor and critics on kutta/Swimmer-v0 with a fresh replay
     buffer (docs/baselines.md); the swimmer at the checkpoint's dt and tau_m."""

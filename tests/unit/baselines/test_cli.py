@@ -131,3 +131,19 @@ def test_a_tiny_run_through_the_command_line(
     )
     assert zero.exit_code == 2
     assert "--steps must be a whole number >= 1" in zero.output
+
+
+def test_a_config_file_is_not_overridden_by_flags_left_out(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The file's surrogate and seed stand unless --params / --seed are given."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "run.toml").write_text('seed = -4\n[environment]\nsleigh_params = "nope"\n')
+    command = ["baseline", "train", "--algorithm", "td3", "--out", "run", "--config", "run.toml"]
+    result = runner.invoke(app, command)
+    assert result.exit_code == 2
+    assert "seed must be a whole number >= 0, got -4" in result.output
+    result = runner.invoke(app, [*command, "--seed", "1"])
+    assert result.exit_code == 2
+    assert "'nope'" in result.output
+    assert sorted(os.listdir(tmp_path)) == ["run.toml"]
