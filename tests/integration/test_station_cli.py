@@ -74,6 +74,7 @@ def test_station_writes_trajectory_figure_and_metrics(checkpoint: Path, tmp_path
     assert (out / "station.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
     result = runner.invoke(app, ["station", str(checkpoint), "--out", str(tmp_path / "o"), *SHORT])
     assert result.exit_code == 0, result.output

@@ -92,6 +92,7 @@ def test_the_same_seed_gives_the_same_result(tmp_path: Path, algorithm: str) -> 
     assert not np.array_equal(arrays[key], _sb3(other.checkpoint)[key])
 
 
+@pytest.mark.slow
 def test_fine_tuning_continues_the_checkpoint(tmp_path: Path) -> None:
     """With the whole run as warm-up no gradient step is taken: the actor carries over
     exactly; with updates it moves. (The sleigh stands in for the swimmer: same code.)"""
