@@ -194,6 +194,17 @@ def load_policy(directory: str | os.PathLike[str]) -> Policy:
     return Policy(torque, record, str(source))
 
 
+def _layer_names(arrays: dict[str, Any], prefix: str, group: str) -> list[str]:
+    """``group.0``, ``group.2``, ...: the linear layers of ``prefix + group`` in
+    ``arrays``, by their index in the torch ``Sequential``."""
+    names = {
+        key[len(prefix) : -len(".weight")]
+        for key in arrays
+        if key.startswith(f"{prefix}{group}.") and key.endswith(".weight")
+    }
+    return sorted(names, key=lambda name: int(name.split(".")[1]))
+
+
 def _actor_arrays(
     arrays: dict[str, Any], state: dict[str, Any], source: str
 ) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -202,24 +213,9 @@ def _actor_arrays(
     algorithm = state["baseline"].get("algorithm")
     prefix = POLICY_PREFIX + "actor."
     if algorithm == "td3":
-        names = sorted(
-            {
-                k[len(prefix) : -len(".weight")]
-                for k in arrays
-                if k.startswith(prefix + "mu.") and k.endswith(".weight")
-            },
-            key=lambda name: int(name.split(".")[1]),
-        )
+        names = _layer_names(arrays, prefix, "mu")
     elif algorithm == "sac":
-        trunk = sorted(
-            {
-                k[len(prefix) : -len(".weight")]
-                for k in arrays
-                if k.startswith(prefix + "latent_pi.") and k.endswith(".weight")
-            },
-            key=lambda name: int(name.split(".")[1]),
-        )
-        names = [*trunk, "mu"]
+        names = [*_layer_names(arrays, prefix, "latent_pi"), "mu"]
     else:
         raise ParameterError(f"{source}: unknown baseline algorithm {algorithm!r}")
     try:
