@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -161,33 +162,71 @@ def train_and_fine_tune(
     environment: EnvironmentConfig | None = None,
     swimmer: EnvironmentConfig | None = None,
     progress_bar: bool = False,
+    resume: bool = False,
 ) -> tuple[BaselineRun, BaselineRun | None]:
     """A baseline stage's two runs: ``algorithm`` on the surrogate (``environment``) into
     ``out/surrogate``, then fine-tuned on the swimmer (``swimmer``: the checkpoint's dt and
     tau_m by default) into ``out/fine-tuned``, at ``budget`` (no fine-tuning when its
     ``swimmer_steps`` is 0). The surrogate run's policy is the transfer without
-    fine-tuning."""
-    surrogate = train_sb3(
-        algorithm,
-        environment,
-        seed=seed,
-        out=Path(out) / "surrogate",
-        progress_bar=progress_bar,
-        **budget.surrogate_changes(),
-    )
+    fine-tuning. With ``resume``, a run that finished earlier in its folder is read back
+    (:func:`finished_run`) and one killed before its final checkpoint starts again."""
+    surrogate_dir, tuned_dir = Path(out) / "surrogate", Path(out) / "fine-tuned"
+    surrogate = finished_run(surrogate_dir) if resume else None
+    if surrogate is None:
+        _clear_partial(surrogate_dir, resume)
+        surrogate = train_sb3(
+            algorithm,
+            environment,
+            seed=seed,
+            out=surrogate_dir,
+            progress_bar=progress_bar,
+            **budget.surrogate_changes(),
+        )
     changes = budget.swimmer_changes()
     steps = changes.pop("env_steps")
     if steps == 0:
         return surrogate, None
-    tuned = fine_tune_sb3(
-        surrogate.checkpoint,
-        steps,
-        out=Path(out) / "fine-tuned",
-        environment=swimmer,
-        progress_bar=progress_bar,
-        **changes,
-    )
+    tuned = finished_run(tuned_dir) if resume else None
+    if tuned is None:
+        _clear_partial(tuned_dir, resume)
+        tuned = fine_tune_sb3(
+            surrogate.checkpoint,
+            steps,
+            out=tuned_dir,
+            environment=swimmer,
+            progress_bar=progress_bar,
+            **changes,
+        )
     return surrogate, tuned
+
+
+def finished_run(run_dir: str | os.PathLike[str]) -> BaselineRun | None:
+    """The run in ``run_dir`` read back from its final checkpoint, or None if it has none
+    (never started, or killed before the end). ``final_reward_per_step`` is None."""
+    from kutta.baselines.weights import load_policy, read_baseline
+
+    checkpoint = Path(run_dir) / "checkpoints" / "final"
+    if not checkpoint.exists():
+        return None
+    state, _ = read_baseline(checkpoint)
+    entry = state["baseline"]
+    return BaselineRun(
+        _source_config(state, str(checkpoint)),
+        Path(run_dir),
+        checkpoint,
+        load_policy(checkpoint),
+        int(entry["env_steps"]),
+        int(entry["gradient_steps"]),
+        int(entry["episodes"]),
+        float(entry["wall_seconds"]),
+        None,
+    )
+
+
+def _clear_partial(run_dir: Path, resume: bool) -> None:
+    """With ``resume``, remove what a run killed before its final checkpoint left."""
+    if resume and run_dir.exists():
+        shutil.rmtree(run_dir)
 
 
 def run_baseline(config: BaselineConfig, out: str | os.PathLike[str]) -> BaselineRun:

@@ -16,7 +16,6 @@ is started again, and the gait search is kept once its ``gait.json`` exists.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -29,71 +28,38 @@ STAGE = "baselines"
 ALGORITHMS = ("td3", "sac")
 
 
-def _finished(run_dir: Path) -> dict[str, Any] | None:
-    """The baseline entry of a finished SB3 run in ``run_dir``, or None."""
-    from kutta.baselines.weights import read_baseline
-
-    checkpoint = run_dir / "checkpoints" / "final"
-    if not checkpoint.exists():
-        return None
-    state, _ = read_baseline(checkpoint)
-    entry = state.get("baseline")
-    return dict(entry) if isinstance(entry, dict) else None
-
-
-def _fresh(run_dir: Path) -> None:
-    """Remove a partial run (killed before its final checkpoint) so it can start again."""
-    if run_dir.exists():
-        shutil.rmtree(run_dir)
-
-
 def sb3_job(job: tuple[str, int, str, str, str]) -> dict[str, Any]:
     """Train SB3 ``algorithm`` with ``seed`` on ``fit`` at the baseline budget ``budget``
-    into ``out/surrogate``, then fine-tune it on the swimmer into ``out/fine-tuned``.
+    into ``out/surrogate``, then fine-tune it on the swimmer into ``out/fine-tuned``
+    (:func:`~kutta.baselines.training.train_and_fine_tune`, resuming).
 
     ``job`` is ``(algorithm, seed, budget, fit, out)``; a picklable function for the
-    executor. Returns the two checkpoints and each run's environment steps, gradient
-    steps and wall time.
+    executor. Returns, by run (``surrogate``, ``fine-tuned``), its checkpoint and its
+    environment steps, gradient steps and wall time.
     """
     from kutta.agents.config import EnvironmentConfig
     from kutta.baselines.config import baseline_budget
-    from kutta.baselines.training import fine_tune_sb3, train_sb3
+    from kutta.baselines.training import train_and_fine_tune
 
     algorithm, seed, budget_name, fit, out = job
-    budget = baseline_budget(budget_name)
-    surrogate_dir, tuned_dir = Path(out) / "surrogate", Path(out) / "fine-tuned"
-    if _finished(surrogate_dir) is None:
-        _fresh(surrogate_dir)
-        train_sb3(
-            algorithm,
-            EnvironmentConfig(sleigh_params=fit),
-            seed=seed,
-            out=surrogate_dir,
-            progress_bar=False,
-            **budget.surrogate_changes(),
-        )
-    changes = budget.swimmer_changes()
-    steps = changes.pop("env_steps")
-    record: dict[str, Any] = {"surrogate": _costs(surrogate_dir)}
-    if steps:
-        if _finished(tuned_dir) is None:
-            _fresh(tuned_dir)
-            fine_tune_sb3(
-                surrogate_dir / "checkpoints" / "final",
-                steps,
-                out=tuned_dir,
-                progress_bar=False,
-                **changes,
-            )
-        record["fine-tuned"] = _costs(tuned_dir)
-    return record
-
-
-def _costs(run_dir: Path) -> dict[str, Any]:
-    entry = _finished(run_dir) or {}
+    surrogate, tuned = train_and_fine_tune(
+        algorithm,
+        baseline_budget(budget_name),
+        seed,
+        out=out,
+        environment=EnvironmentConfig(sleigh_params=fit),
+        resume=True,
+    )
+    done = {"surrogate": surrogate, "fine-tuned": tuned}
     return {
-        "checkpoint": str(run_dir / "checkpoints" / "final"),
-        **{key: entry.get(key) for key in ("env_steps", "gradient_steps", "wall_seconds")},
+        stage: {
+            "checkpoint": str(run.checkpoint),
+            "env_steps": run.env_steps,
+            "gradient_steps": run.gradient_steps,
+            "wall_seconds": run.wall_seconds,
+        }
+        for stage, run in done.items()
+        if run is not None
     }
 
 
@@ -104,13 +70,12 @@ def _pipeline_policies(context: Context) -> dict[str, Path]:
     found: dict[str, Path] = {}
     for seed in range(context.budget.seeds):
         source = runs.run_name(runs.surrogate_family("low", "pretrain"), seed)
+        transfer = runs.run_name(runs.transfer_family("low"), seed)
+        direct = runs.run_name(runs.DIRECT, seed)
         for name, run in (
             (runs.run_name(runs.surrogate_policy_family("low"), seed), surrogate_runs / source),
-            (
-                runs.run_name(runs.transfer_family("low"), seed),
-                swimmer_runs / runs.run_name(runs.transfer_family("low"), seed),
-            ),
-            (runs.run_name(runs.DIRECT, seed), swimmer_runs / runs.run_name(runs.DIRECT, seed)),
+            (transfer, swimmer_runs / transfer),
+            (direct, swimmer_runs / direct),
         ):
             checkpoint = runs.best_checkpoint(run)
             if checkpoint.exists():
@@ -170,7 +135,8 @@ def baselines(context: Context) -> dict[str, Any]:
     context.log(f"[{STAGE}] {len(jobs)} SB3 runs ({budget.baseline_budget} baseline budget)")
     trained = context.executor.map(sb3_job, jobs)
     summary["sb3"] = {
-        f"{job[0]}-s{job[1]}": record for job, record in zip(jobs, trained, strict=True)
+        f"{algorithm}-s{seed}": record
+        for (algorithm, seed, *_), record in zip(jobs, trained, strict=True)
     }
     controllers: list[Any] = []
     policies = {**_pipeline_policies(context), **_selected(context, summary)}
@@ -179,10 +145,10 @@ def baselines(context: Context) -> dict[str, Any]:
     gait = load_gait(gait_dir / "gait.json")
     gait.name = "tuned-gait"
     controllers.append(gait)
-    for run_name, record in summary["sb3"].items():
+    for (algorithm, seed, *_), record in zip(jobs, trained, strict=True):
         for stage_name, run in record.items():
-            label = f"{run_name.split('-')[0]}-{stage_name}-{run_name.split('-')[1]}"
-            controllers.append(PolicyController(Policy.load(run["checkpoint"]), label))
+            policy = Policy.load(run["checkpoint"])
+            controllers.append(PolicyController(policy, f"{algorithm}-{stage_name}-s{seed}"))
     context.log(f"[{STAGE}] {len(controllers)} controllers on the swimmer's evaluation grid")
     summary["grid"] = run_grid_eval(
         controllers,

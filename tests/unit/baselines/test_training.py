@@ -162,6 +162,34 @@ def test_a_stage_trains_and_fine_tunes_on_the_swimmer(tmp_path: Path) -> None:
     assert _progress(tuned.run_dir).shape[0] == 1050 // 20  # 20-step episodes
 
 
+def test_resume_reads_a_finished_run_back_and_restarts_a_killed_one(tmp_path: Path) -> None:
+    tiny = BaselineBudget("tiny", 200, BODIES, 1, 1, 0, 1, 1)
+    environment = EnvironmentConfig(episode_seconds=SECONDS)
+    first, _ = train_and_fine_tune("td3", tiny, out=tmp_path / "a", environment=environment)
+    weights = (first.checkpoint / "weights.npz").read_bytes()
+    again, none = train_and_fine_tune(
+        "td3", tiny, out=tmp_path / "a", environment=environment, resume=True
+    )
+    assert none is None
+    assert (again.checkpoint / "weights.npz").read_bytes() == weights
+    assert (again.env_steps, again.gradient_steps, again.episodes, again.wall_seconds) == (
+        first.env_steps,
+        first.gradient_steps,
+        first.episodes,
+        first.wall_seconds,
+    )
+    assert again.config == first.config
+    killed = tmp_path / "b" / "surrogate"
+    killed.mkdir(parents=True)
+    (killed / "config.toml").write_text("partial")  # a run killed before its checkpoint
+    with pytest.raises(ParameterError, match="already holds a run"):
+        train_and_fine_tune("td3", tiny, out=tmp_path / "b", environment=environment)
+    restarted, _ = train_and_fine_tune(
+        "td3", tiny, out=tmp_path / "b", environment=environment, resume=True
+    )
+    assert (restarted.checkpoint / "weights.npz").read_bytes() == weights  # same seed
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
