@@ -110,6 +110,13 @@ def test_the_baselines_stage_is_on_by_default_with_the_full_budget_only() -> Non
     assert "baselines" not in default_stages(budget("quick"))
     assert "baselines" in default_stages(budget("quick"), baselines=True)
     assert "baselines" not in default_stages(budget("full"), baselines=False)
+    from kutta.experiments.controller_grid import DEFAULT_GRID
+
+    assert budget("full").grid() == DEFAULT_GRID
+    assert budget("quick").grid().seeds == (0,)
+    assert budget("quick").grid().cases == DEFAULT_GRID.cases
+    with pytest.raises(ParameterError, match="baseline_budget must be quick or full"):
+        Budget("x", 1, 10, (0, 1, 2, 3, 4), 1, 1, 1, 1.0, baseline_budget="huge")
     result = CliRunner().invoke(app, ["reproduce", "--stage", "fig2", "--no-baselines"])
     assert result.exit_code != 0
     assert "not with --stage" in result.output
