@@ -5,6 +5,20 @@ speed, amplitudes, period), :func:`cycle_shape` says whether it is an open figur
 """
 
 from kutta.analysis.cycle_shape import CycleShape, cycle_shape
-from kutta.analysis.limit_cycle import LimitCycle, analyse
+from kutta.analysis.limit_cycle import (
+    LIMIT_CYCLE_DURATION,
+    LIMIT_CYCLE_WINDOW,
+    LimitCycle,
+    analyse,
+    settling,
+)
 
-__all__ = ["CycleShape", "LimitCycle", "analyse", "cycle_shape"]
+__all__ = [
+    "LIMIT_CYCLE_DURATION",
+    "LIMIT_CYCLE_WINDOW",
+    "CycleShape",
+    "LimitCycle",
+    "analyse",
+    "cycle_shape",
+    "settling",
+]

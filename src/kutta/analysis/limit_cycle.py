@@ -13,6 +13,14 @@ import numpy as np
 
 from kutta.errors import ParameterError
 
+#: Length of a run from rest whose end is taken as a limit cycle [s]: the default swimmer's
+#: slowest transient (its surge, time constant about 20 s at A = 1.0, after an overshoot to
+#: nearly twice the final speed) is still 6 % above the cycle at 60-100 s and below 0.2 %
+#: after 200 s (docs/panel-method.md, "Swimmer defaults").
+LIMIT_CYCLE_DURATION = 300.0
+#: Analysis window at the end of such a run [s]: about 16 forcing periods of 2 pi s.
+LIMIT_CYCLE_WINDOW = 100.0
+
 
 @dataclass(frozen=True)
 class LimitCycle:
@@ -42,6 +50,24 @@ class LimitCycle:
         if not math.isfinite(self.period):
             summary["period"] = None
         return summary
+
+
+def settling(t: np.ndarray, u: np.ndarray, window: float) -> float:
+    """Relative change of the mean of u from the first to the second half of the last
+    ``window`` of a trajectory (t, u: (T,) evenly spaced samples): near 0 on a limit cycle.
+
+    >>> t = np.linspace(0.0, 100.0, 10001)
+    >>> round(settling(t, 1.0 + np.exp(-t / 20.0), 40.0), 4)
+    -0.0193
+    """
+    t, u = np.asarray(t, dtype=np.float64), np.asarray(u, dtype=np.float64)
+    if not 0.0 < window <= t[-1] - t[0] + 1e-9:
+        raise ParameterError(f"window must be in (0, {t[-1] - t[0]}], got {window!r}")
+    middle = t[-1] - 0.5 * window
+    first = (t >= t[-1] - window - 1e-9) & (t <= middle + 1e-9)
+    second = t >= middle - 1e-9
+    early, late = _time_mean(t[first], u[first]), _time_mean(t[second], u[second])
+    return (late - early) / abs(early) if early != 0.0 else math.inf
 
 
 def analyse(t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float) -> LimitCycle:

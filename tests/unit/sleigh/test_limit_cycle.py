@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kutta.analysis import analyse
+from kutta.analysis import analyse, settling
 from kutta.errors import ParameterError
 from kutta.sleigh import SleighParams, simulate
 
@@ -26,6 +26,24 @@ def test_analysis_of_a_known_signal() -> None:
 def test_period_is_nan_without_oscillation() -> None:
     t = np.linspace(0.0, 10.0, 101)
     assert np.isnan(analyse(t, np.ones_like(t), np.zeros_like(t), window=5.0).period)
+
+
+def test_settling_is_the_relative_change_between_the_window_halves() -> None:
+    t = np.linspace(0.0, 300.0, 3001)
+    periodic = 0.6 + 0.04 * np.cos(2 * t)
+    # a whole number of periods in each half: a pure oscillation has settled
+    assert settling(t, periodic, 32.0 * np.pi) == pytest.approx(0.0, abs=1e-4)
+    tau = 50.0
+    decaying = 0.6 * (1.0 + np.exp(-t / tau))
+
+    def exact_mean(start: float, end: float) -> float:
+        return 0.6 * (1.0 + tau / (end - start) * (np.exp(-start / tau) - np.exp(-end / tau)))
+
+    early, late = exact_mean(200.0, 250.0), exact_mean(250.0, 300.0)
+    # trapezoidal means of samples 0.1 s apart: relative error of the difference ~1e-5
+    assert settling(t, decaying, 100.0) == pytest.approx((late - early) / early, rel=1e-3)
+    with pytest.raises(ParameterError, match="window must be in"):
+        settling(t, periodic, 400.0)
 
 
 def test_bad_window_and_shapes() -> None:
