@@ -14,20 +14,19 @@ import math
 import sys
 from dataclasses import replace
 
-from kutta.analysis import analyse
+from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW, analyse
 from kutta.panel.forcing import simulate_forced
 from kutta.panel.swimmer import SwimmerParams, default_geometry
 
 #: The paper's mean speeds [BL/s] under tau = A sin t (its Fig. 3).
 TARGETS = {1.0: 0.606, 1.2: 1.90}
-#: Analysis window at the end of 100 s from rest [s].
-WINDOW = 40.0
 
 
 def mean_speed(params: SwimmerParams, amplitude: float) -> float:
-    """u0 [BL/s] of 100 s from rest under tau = amplitude sin t at the default resolution."""
-    run = simulate_forced(params, amplitude, 100.0, geometry=default_geometry())
-    return analyse(run.t, run.u, run.omega, window=WINDOW).mean_u
+    """u0 [BL/s] of the limit cycle under tau = amplitude sin t at the default resolution: the
+    mean over the last LIMIT_CYCLE_WINDOW of LIMIT_CYCLE_DURATION from rest."""
+    run = simulate_forced(params, amplitude, LIMIT_CYCLE_DURATION, geometry=default_geometry())
+    return analyse(run.t, run.u, run.omega, window=LIMIT_CYCLE_WINDOW).mean_u
 
 
 def solve_surge_damping(params: SwimmerParams, amplitude: float, target: float) -> SwimmerParams:

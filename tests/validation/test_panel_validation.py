@@ -7,7 +7,13 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from kutta.analysis import analyse, cycle_shape
+from kutta.analysis import (
+    LIMIT_CYCLE_DURATION,
+    LIMIT_CYCLE_WINDOW,
+    analyse,
+    cycle_shape,
+    settling,
+)
 from kutta.panel import DEFAULT_PANELS
 from kutta.panel.forcing import simulate_forced
 from kutta.panel.swimmer import Swimmer, default_geometry
@@ -21,15 +27,19 @@ def test_full_case_passes(validation_case: Callable[[bool], cases.CaseResult]) -
     assert result.passed, result.row()
 
 
+#: A limit cycle: the mean speed of the window's second half within this of its first half's.
+SETTLED = 0.005
+
+
 def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
-    run = simulate_forced(None, 1.0, 100.0)
-    cycle = analyse(run.t, run.u, run.omega, 40.0)
-    # the paper's swimmer: u0 = 0.606 BL/s; the defaults give 0.602 (docs)
+    run = simulate_forced(None, 1.0, LIMIT_CYCLE_DURATION)
+    cycle = analyse(run.t, run.u, run.omega, LIMIT_CYCLE_WINDOW)
+    assert abs(settling(run.t, run.u, LIMIT_CYCLE_WINDOW)) < SETTLED
     assert 0.3 < cycle.mean_u < 1.0
     assert 0.5 < cycle.omega_amplitude < 2.0
     assert abs(cycle.mean_omega) < 0.05
     assert cycle.period == pytest.approx(2 * np.pi, rel=0.02)
-    late = run.t >= 60.0
+    late = run.t >= LIMIT_CYCLE_DURATION - LIMIT_CYCLE_WINDOW
     u = run.u[late] - run.u[late].mean()
     spectrum = np.abs(np.fft.rfft(u))
     frequency = np.fft.rfftfreq(u.size, 0.1) * 2 * np.pi
@@ -39,26 +49,25 @@ def test_swimmer_settles_on_a_figure_eight_limit_cycle() -> None:
 
 #: The paper's swimmer: u0 = 0.606 BL/s at A = 1.0, 1.90 at A = 1.2 (Fig. 3).
 PAPER_SPEEDS = {1.0: 0.606, 1.2: 1.90}
-#: The defaults give 0.602 and 1.898 (-0.6 %, -0.1 %; docs/panel-method.md): the
-#: re-calibration's bar is 3 %.
+#: On their limit cycle the defaults give 0.6076 and 1.8990 (+0.3 %, -0.1 %;
+#: docs/panel-method.md): the re-calibration's bar is 3 %.
 SPEED_TOLERANCE = 0.03
-#: Measured lags 130.8 deg (A = 1.0) and 120.5 deg (A = 1.2); the crescent of an earlier
-#: calibration lagged 140.5 and 127.6; an open figure-8 lags about 90.
+#: Measured lags 134.6 deg (A = 1.0) and 119.5 deg (A = 1.2) on the limit cycle; the crescent
+#: of an earlier calibration lagged 140.5 and 127.6; an open figure-8 lags about 90.
 LARGEST_LAG = {1.0: 135.0, 1.2: 122.0}
 #: Converged free swimmer: doubling the panels or halving dt from the default resolution
-#: changes u0 by at most this (docs/convergence.md).
+#: changes u0 by at most this (docs/convergence.md: measured +0.07 % and -1.58 % at A = 1.0,
+#: +1.35 % and +1.38 % at A = 1.2).
 RESOLUTION_CHANGE = 0.02
-#: Measured -2.2 % for halving dt at A = 1.0 (the near wake's first-order error).
-DT_OPEN = {1.0: "halving dt changes u0 by -2.2 % at A = 1.0 against the 2 % bar"}
 
 
 @pytest.mark.parametrize("amplitude", [1.0, 1.2])
 def test_swimmer_speed_and_open_figure_eight_match_the_paper(amplitude: float) -> None:
-    run = simulate_forced(None, amplitude, 100.0)
+    run = simulate_forced(None, amplitude, LIMIT_CYCLE_DURATION)
     shape = cycle_shape(run.t, run.u, run.omega, 12.0 * np.pi)
     assert shape.mean_u == pytest.approx(PAPER_SPEEDS[amplitude], rel=SPEED_TOLERANCE)
     assert 90.0 < shape.second_harmonic_lag < LARGEST_LAG[amplitude]
-    late = run.t >= 100.0 - 2.0 * np.pi
+    late = run.t >= LIMIT_CYCLE_DURATION - 2.0 * np.pi
     deviation = run.u[late] - np.mean(run.u[late])
     half = np.array_split(deviation, 2)
     # u - u0 changes sign within each half stroke (u oscillates at twice the forcing)
@@ -67,9 +76,13 @@ def test_swimmer_speed_and_open_figure_eight_match_the_paper(amplitude: float) -
 
 def _mean_speed(amplitude: float, panels: int = DEFAULT_PANELS, substeps: int = 1) -> float:
     run = simulate_forced(
-        None, amplitude, 100.0, substeps=substeps, geometry=default_geometry(panels=panels)
+        None,
+        amplitude,
+        LIMIT_CYCLE_DURATION,
+        substeps=substeps,
+        geometry=default_geometry(panels=panels),
     )
-    return analyse(run.t, run.u, run.omega, 40.0).mean_u
+    return analyse(run.t, run.u, run.omega, LIMIT_CYCLE_WINDOW).mean_u
 
 
 @pytest.mark.parametrize("amplitude", [1.0, 1.2])
@@ -80,15 +93,7 @@ def test_doubling_the_panels_changes_the_speed_by_under_two_percent(amplitude: f
     )
 
 
-@pytest.mark.parametrize(
-    "amplitude",
-    [
-        pytest.param(a, marks=pytest.mark.xfail(reason=DT_OPEN[a], strict=True))
-        if a in DT_OPEN
-        else a
-        for a in (1.0, 1.2)
-    ],
-)
+@pytest.mark.parametrize("amplitude", [1.0, 1.2])
 def test_halving_the_time_step_changes_the_speed_by_under_two_percent(amplitude: float) -> None:
     default = _mean_speed(amplitude)
     assert _mean_speed(amplitude, substeps=2) == pytest.approx(default, rel=RESOLUTION_CHANGE)

@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from kutta import checks
+from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW
 from kutta.cli.app import app, print_json, reports_errors
 from kutta.errors import ParameterError, SimulationError
 from kutta.fileio import write_json, write_text
@@ -89,13 +90,17 @@ def _markdown_table(rows: list[dict[str, Any]]) -> str:
 def swim(
     out: Annotated[Path, typer.Option(help="Directory for trajectory, wake and figure.")],
     amplitude: Annotated[float, typer.Option(help="Torque amplitude A in tau = A sin t.")] = 1.0,
-    duration: Annotated[float, typer.Option(help="Simulated time [s].")] = 100.0,
+    duration: Annotated[
+        float, typer.Option(help="Simulated time [s]; the default ends on the limit cycle.")
+    ] = LIMIT_CYCLE_DURATION,
     dt: Annotated[float, typer.Option(help="Control interval [s].")] = 0.1,
     substeps: Annotated[int, typer.Option(help="Solver steps per control interval.")] = 1,
     panels: Annotated[int, typer.Option(help="Panels on the foil.")] = DEFAULT_PANELS,
     foil: Annotated[str, typer.Option(help="naca0018 or joukowski.")] = "naca0018",
     snapshots: Annotated[int, typer.Option(help="Wake snapshots to keep.")] = 10,
-    window: Annotated[float, typer.Option(help="Limit-cycle window at the end [s].")] = 40.0,
+    window: Annotated[
+        float, typer.Option(help="Limit-cycle window at the end [s].")
+    ] = LIMIT_CYCLE_WINDOW,
     json: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
 ) -> None:
     """Swim from rest under tau = A sin t; write trajectory (npz, csv), wake, Fig. 2b, summary."""

@@ -106,8 +106,8 @@ class SwimmerParams:
     """
 
     mass: float = 0.4
-    inertia: float = 1.15
-    damping_u: float = 0.0258
+    inertia: float = 1.08
+    damping_u: float = 0.0297
     damping_v: float = 0.1
     damping_omega: float = 0.05
     density: float = 1.0
