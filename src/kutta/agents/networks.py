@@ -17,6 +17,8 @@ actor has n inputs, the critic n + 1; :func:`state_size`).
 The canonical networks are float64 ``torch.nn.Module`` objects; what the replay buffer,
 the rollout layer and checkpoints exchange is their state dict of named numpy arrays
 (``layers.0.weight`` (40, n), ``layers.0.bias`` (40,), ..., ``layers.10.weight`` (1, 40)).
+A module's parameters are views of one float64 vector in that order, so that the fits read
+and write them as one copy (:meth:`MultiLayerPerceptron.flat_parameters`).
 Weights start Glorot-uniform and biases zero (the Keras ``Dense`` default the paper used).
 """
 
@@ -72,6 +74,46 @@ class MultiLayerPerceptron(nn.Module):
             if index < len(sizes) - 2:
                 modules.append(nn.ReLU())
         self.layers = nn.Sequential(*modules)
+        self._share_flat_buffer()
+
+    def _share_flat_buffer(self) -> None:
+        """Make every parameter a view of one float64 vector, ``self._flat`` (P,).
+
+        The values stay; :meth:`flat_parameters` and :meth:`set_flat_parameters` then copy
+        that vector (microseconds) instead of gathering and scattering the tensors through
+        torch (hundreds of microseconds, paid by every DPG update).
+        """
+        parameters = [p for m in self._linears() for p in m._parameters.values() if p is not None]
+        flat = np.concatenate([p.detach().numpy().ravel() for p in parameters])
+        shared = torch.from_numpy(flat)
+        start = 0
+        for module in self._linears():
+            for name, parameter in list(module._parameters.items()):
+                if parameter is None:
+                    continue
+                size = parameter.numel()
+                view = shared[start : start + size].view(parameter.shape)
+                setattr(module, name, nn.Parameter(view, requires_grad=parameter.requires_grad))
+                start += size
+        self._flat = flat
+        base = flat.ctypes.data
+        #: Where each parameter starts, in bytes from the start of ``self._flat``.
+        self._offsets = [pointer - base for pointer in self._parameter_pointers()]
+
+    def _linears(self) -> list[nn.Linear]:
+        return [m for m in self.layers if isinstance(m, nn.Linear)]
+
+    def _parameter_pointers(self) -> list[int]:
+        return [
+            p.data_ptr() for m in self._linears() for p in m._parameters.values() if p is not None
+        ]
+
+    def _shares_flat(self) -> bool:
+        """Whether the parameters are still views of ``self._flat`` (a deep copy, an
+        unpickled copy or an assigned ``nn.Parameter`` breaks that; the slow paths then stay
+        correct). Two live allocations cannot overlap, so matching addresses are shared."""
+        base = self._flat.ctypes.data
+        return [pointer - base for pointer in self._parameter_pointers()] == self._offsets
 
     def forward(self, inputs: torch.Tensor) -> torch.Tensor:
         """(N, sizes[0]) float64 -> (N, sizes[-1]) float64."""
@@ -90,10 +132,19 @@ class MultiLayerPerceptron(nn.Module):
 
     def flat_parameters(self) -> np.ndarray:
         """A copy of all parameters as one float64 vector, in ``parameters()`` order."""
+        if self._shares_flat():
+            return self._flat.copy()
         return torch.nn.utils.parameters_to_vector(self.parameters()).detach().numpy().copy()
 
     def set_flat_parameters(self, flat: np.ndarray) -> None:
         """Overwrite all parameters from a vector laid out as :meth:`flat_parameters`."""
+        if self._shares_flat():
+            if np.shape(flat) != self._flat.shape:
+                raise ParameterError(
+                    f"flat parameters must be {self._flat.shape}, got {np.shape(flat)}"
+                )
+            self._flat[:] = flat
+            return
         vector = torch.from_numpy(np.ascontiguousarray(flat, dtype=np.float64))
         with torch.no_grad():
             torch.nn.utils.vector_to_parameters(vector, self.parameters())

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import pickle
+from copy import deepcopy
+
 import numpy as np
 import pytest
 import torch
@@ -92,3 +95,49 @@ def test_load_numpy_state_refuses_wrong_shapes() -> None:
     state["layers.0.weight"] = np.zeros((40, 5))
     with pytest.raises(ParameterError, match=r"layers\.0\.weight"):
         Actor().load_numpy_state(state)
+
+
+def _gathered(network: Critic) -> np.ndarray:
+    """The parameters read through torch, as the slow path of ``flat_parameters`` does."""
+    return torch.nn.utils.parameters_to_vector(network.parameters()).detach().numpy().copy()
+
+
+def test_flat_parameters_follow_every_way_of_writing_the_weights() -> None:
+    critic = Critic()
+    critic.initialise(np.random.default_rng(0))
+    assert np.array_equal(critic.flat_parameters(), _gathered(critic))
+    optimiser = torch.optim.SGD(critic.parameters(), lr=0.1)
+    critic(torch.ones(3, 5, dtype=torch.float64)).sum().backward()
+    optimiser.step()  # in place, through torch
+    assert np.array_equal(critic.flat_parameters(), _gathered(critic))
+    values = np.random.default_rng(1).normal(size=critic.flat_parameters().size)
+    critic.set_flat_parameters(values)  # through the shared vector
+    assert np.array_equal(_gathered(critic), values)
+    assert np.array_equal(critic.numpy_state()["layers.10.bias"], values[-1:])
+
+
+def test_a_deep_copy_keeps_its_own_weights() -> None:
+    critic = Critic()
+    critic.initialise(np.random.default_rng(0))
+    copy = deepcopy(critic)  # its parameters no longer view one vector: the slow paths
+    values = np.arange(critic.flat_parameters().size, dtype=np.float64)
+    copy.set_flat_parameters(values)
+    assert np.array_equal(copy.flat_parameters(), values)
+    assert np.array_equal(_gathered(copy), values)
+    assert np.array_equal(critic.flat_parameters(), _gathered(critic))
+    assert not np.array_equal(critic.flat_parameters(), values)
+
+
+def test_set_flat_parameters_refuses_a_wrong_size() -> None:
+    with pytest.raises(ParameterError, match="flat parameters must be"):
+        Actor().set_flat_parameters(np.zeros(3))
+
+
+def test_an_unpickled_copy_keeps_its_own_weights() -> None:
+    critic = Critic()
+    critic.initialise(np.random.default_rng(0))
+    copy = pickle.loads(pickle.dumps(critic))
+    values = np.arange(critic.flat_parameters().size, dtype=np.float64)
+    copy.set_flat_parameters(values)
+    assert np.array_equal(_gathered(copy), values)
+    assert np.array_equal(critic.flat_parameters(), _gathered(critic))
