@@ -37,7 +37,12 @@ import numba
 import numpy as np
 
 from kutta import checks
-from kutta.agents.microkernel import accumulate_product
+from kutta.agents.microkernel import (
+    accumulate_product,
+    dense_relu_product,
+    masked_back_product,
+    transposed_weight_gradient,
+)
 from kutta.agents.networks import MultiLayerPerceptron
 from kutta.errors import ParameterError, SimulationError
 
@@ -193,16 +198,15 @@ def _dense(
     n_out, n_in = above.shape[0], below.shape[0]
     rows = below.shape[1]
     bias = offset + n_out * n_in
+    weights = params[offset:bias].reshape(n_out, n_in)
+    if relu:  # bias, product and ReLU on the register tiles
+        dense_relu_product(weights, below, above, params[bias : bias + n_out])
+        return
     for o in range(n_out):
         value = params[bias + o]
         for i in range(rows):
             above[o, i] = value
-    accumulate_product(params[offset:bias].reshape(n_out, n_in), below, above)
-    if relu:
-        for o in range(n_out):
-            for i in range(rows):
-                if above[o, i] <= 0.0:
-                    above[o, i] = 0  # an int constant: no float64 arithmetic in float32
+    accumulate_product(weights, below, above)
 
 
 #: Rows of one block of :func:`batch_forward` and :func:`input_gradient`.
