@@ -352,8 +352,8 @@ def _fit_kernel(
         units[layer + 1] = units[layer] + sizes[layer]
     acts_t = np.empty(units[layers + 1] * batch_size, dtype=dtype)
     acts = np.empty(units[layers + 1] * batch_size, dtype=dtype)
-    delta = np.empty(width * batch_size, dtype=dtype)
-    delta_t = np.empty(width * batch_size, dtype=dtype)
+    deltas = np.empty((2, width * batch_size), dtype=dtype)  # this layer's, the one below's
+    deltas_t = np.empty((2, width * batch_size), dtype=dtype)
     back = np.empty(width * batch_size, dtype=dtype)
     grad = np.empty(params.size, dtype=dtype)
     typed = np.zeros(8, dtype=dtype)  # the step's Adam scalars in the arithmetic's dtype, 0
@@ -387,8 +387,8 @@ def _fit_kernel(
                     above_t.reshape(n_out, rows),
                     layer < layers - 1,
                 )
-                if layer < layers - 1:  # the batch-major copy for the backward pass
-                    above = acts[units[layer + 1] * rows :]
+                if layer < layers - 1 and sizes[layer + 2] % 4 != 0:
+                    above = acts[units[layer + 1] * rows :]  # batch-major, for the layer above
                     for o in range(n_out):
                         for i in range(rows):
                             above[i * n_out + o] = above_t[o * rows + i]
@@ -396,6 +396,7 @@ def _fit_kernel(
             size = rows * n_last  # mean squared error and its gradient
             scale = 2.0 / size
             batch_loss = 0.0
+            delta, delta_t = deltas[0], deltas_t[0]
             for i in range(rows):
                 sample = order[epoch, begin + i]
                 for o in range(n_last):
@@ -405,32 +406,39 @@ def _fit_kernel(
                     delta_t[o * rows + i] = delta[i * n_last + o]
             loss_sum += batch_loss / size
             batches += 1
+            current = 0
             for layer in range(layers - 1, -1, -1):  # backward
                 n_in, n_out = sizes[layer], sizes[layer + 1]
                 w0 = offsets[layer]
                 b0 = w0 + n_out * n_in
-                gradient_t = delta_t[: n_out * rows].reshape(n_out, rows)
+                gradient = deltas[current, : rows * n_out].reshape(rows, n_out)
+                gradient_t = deltas_t[current, : n_out * rows].reshape(n_out, rows)
                 weight_grad = grad[w0:b0].reshape(n_out, n_in)
-                weight_grad[:] = 0
-                entering = acts[units[layer] * rows : units[layer + 1] * rows].reshape(rows, n_in)
-                accumulate_product(gradient_t, entering, weight_grad)
+                entering_t = acts_t[units[layer] * rows : units[layer + 1] * rows]
+                entering_t = entering_t.reshape(n_in, rows)
+                if n_out % 4 == 0:  # the same sums, from the feature-major inputs
+                    transposed_weight_gradient(entering_t, gradient, weight_grad)
+                else:
+                    weight_grad[:] = 0
+                    entering = acts[units[layer] * rows : units[layer + 1] * rows]
+                    accumulate_product(gradient_t, entering.reshape(rows, n_in), weight_grad)
                 for o in range(n_out):
                     total = zero
                     for i in range(rows):
                         total += gradient_t[o, i]
                     grad[b0 + o] = total
                 if layer > 0:
-                    below = back[: rows * n_in].reshape(rows, n_in)
-                    below[:] = 0
-                    weights = params[w0:b0].reshape(n_out, n_in)
-                    accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, below)
-                    for i in range(rows):
-                        for k in range(n_in):
-                            value = below[i, k]
-                            if entering[i, k] <= 0.0:
-                                value = zero
-                            delta[i * n_in + k] = value
-                            delta_t[k * rows + i] = value
+                    below = 1 - current
+                    masked_back_product(
+                        params[w0:b0].reshape(n_out, n_in),
+                        gradient_t,
+                        gradient,
+                        entering_t,
+                        deltas_t[below, : n_in * rows].reshape(n_in, rows),
+                        deltas[below, : rows * n_in].reshape(rows, n_in),
+                        back[: rows * n_in].reshape(rows, n_in),
+                    )
+                    current = below
             step += 1  # Adam, as torch.optim.Adam
             typed[0] = lr / (1.0 - beta1**step)
             typed[1] = math.sqrt(1.0 - beta2**step)
