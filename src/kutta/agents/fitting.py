@@ -286,30 +286,36 @@ def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) ->
     width = sizes.max()
     out = np.empty((count, sizes[0]), dtype=params.dtype)
     acts_t = np.empty(sizes.sum() * _BLOCK_ROWS, dtype=params.dtype)
-    delta = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
+    deltas = np.empty((2, width * _BLOCK_ROWS), dtype=params.dtype)
+    deltas_t = np.empty((2, width * _BLOCK_ROWS), dtype=params.dtype)
     back = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
-    zero = out[:0].sum()  # 0 in the arithmetic's dtype
+    ones = np.ones(sizes[0] * _BLOCK_ROWS, dtype=params.dtype)  # no ReLU' below the inputs
     for first in range(0, count, _BLOCK_ROWS):
         rows = min(_BLOCK_ROWS, count - first)
         _forward_rows(params, sizes, offsets, inputs, first, rows, acts_t)
-        delta[: rows * sizes[layers]] = 1
+        deltas[0, : rows * sizes[layers]] = 1
+        deltas_t[0, : rows * sizes[layers]] = 1
         start = (sizes.sum() - sizes[layers]) * rows  # the output layer's activations
+        current = 0
         for layer in range(layers - 1, -1, -1):
             n_in, n_out = sizes[layer], sizes[layer + 1]
             start -= n_in * rows  # this layer's inputs, (n_in, rows)
             weights = params[offsets[layer] : offsets[layer] + n_out * n_in].reshape(n_out, n_in)
-            entering = back[: rows * n_in].reshape(rows, n_in)
-            entering[:] = 0
-            accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, entering)
+            mask_t = ones if layer == 0 else acts_t[start : start + n_in * rows]
+            below = 1 - current
+            entering = deltas[below, : rows * n_in].reshape(rows, n_in)
+            masked_back_product(  # the same sums as delta @ weights, and ReLU'
+                weights,
+                deltas_t[current, : n_out * rows].reshape(n_out, rows),
+                deltas[current, : rows * n_out].reshape(rows, n_out),
+                mask_t[: n_in * rows].reshape(n_in, rows),
+                deltas_t[below, : n_in * rows].reshape(n_in, rows),
+                entering,
+                back[: rows * n_in].reshape(rows, n_in),
+            )
+            current = below
             if layer == 0:
                 out[first : first + rows] = entering
-            else:
-                for i in range(rows):
-                    for k in range(n_in):
-                        value = entering[i, k]
-                        if acts_t[start + k * rows + i] <= 0.0:
-                            value = zero
-                        delta[i * n_in + k] = value
     return out
 
 
