@@ -320,6 +320,9 @@ _gradient_column = _tile_intrinsic(replace(_GRADIENT, vectors=1, scalar=True))
 _gradient_two_row = _tile_intrinsic(replace(_GRADIENT, rows=1))
 _gradient_one_row = _tile_intrinsic(replace(_GRADIENT, rows=1, vectors=1))
 _gradient_column_row = _tile_intrinsic(replace(_GRADIENT, rows=1, vectors=1, scalar=True))
+#: Rows of the tall one-vector tile, for a last vector of columns (40 float32 columns).
+_TALL = 8
+_gradient_tall = _tile_intrinsic(replace(_GRADIENT, rows=_TALL, vectors=1))
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
@@ -422,10 +425,13 @@ def transposed_weight_gradient(inputs_t: Any, delta: Any, gradient: Any) -> None
     rows_end = m_size - m_size % TILE_ROWS
     two_end, one_end = _column_ends(n_size, delta.itemsize)
     lanes = 8 if delta.itemsize == 4 else 4
+    tall_end = m_size - m_size % _TALL if one_end > two_end else 0
+    for m in range(0, tall_end, _TALL):  # the last vector of columns, 8 rows at a time
+        _gradient_tall(inputs_t, delta, gradient, m, two_end, gradient, gradient)
     for m in range(0, rows_end, TILE_ROWS):
         for n in range(0, two_end, 2 * lanes):
             _gradient_two(inputs_t, delta, gradient, m, n, gradient, gradient)
-        if one_end > two_end:
+        if one_end > two_end and m >= tall_end:
             _gradient_one(inputs_t, delta, gradient, m, two_end, gradient, gradient)
         for n in range(one_end, n_size):
             _gradient_column(inputs_t, delta, gradient, m, n, gradient, gradient)
