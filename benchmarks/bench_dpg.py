@@ -10,9 +10,12 @@ Prints (paper's figures from its Intel Xeon Gold 6148F, TensorFlow/Keras, beside
   loop, through the trainer's rollout (the compiled loop), median of the repeats -- paper:
   6.1 s;
 * the projected time of the surrogate stage (3000 iterations of 10 trajectories and 10
-  updates), and with ``--measure-iterations N`` the trainer's own time for N iterations.
+  updates), and with ``--measure-iterations N`` the trainer's own time for N iterations;
+* with ``--breakdown``, where one update's time goes (float32 and float64): sampling, the
+  epoch orders, the targets of eqs. 15 and 16, the two fits, each the best of 5 rounds.
 
-Run: ``.venv/bin/python benchmarks/bench_dpg.py [--updates 200] [--measure-iterations 30]``.
+Run: ``.venv/bin/python benchmarks/bench_dpg.py [--updates 200] [--measure-iterations 30]
+[--breakdown]``.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
 from kutta.agents.buffer import ReplayBuffer
 from kutta.agents.config import load_config
-from kutta.agents.dpg import DPGSettings, Learner, update
+from kutta.agents.dpg import DPGSettings, Learner, actor_targets, critic_targets, update
 from kutta.agents.exploration import ExplorationSettings
 from kutta.agents.fitting import AdamSettings, FittedNetwork, epoch_orders, fit
 from kutta.agents.networks import Actor, Critic
@@ -65,9 +69,7 @@ def bench_rollouts(actor: Actor, repeats: int) -> float:
 
 def bench_updates(actor: Actor, critic: Critic, count: int, precision: str) -> float:
     """Seconds per 1000 updates in ``precision``, from copies of the networks."""
-    buffer = ReplayBuffer()
-    for seed in range(0, 100, 10):  # 100 trajectories: 1e5 transitions
-        add_to_buffer(buffer, _trajectories(actor, 10, seed))
+    buffer = _filled_buffer(actor)
     actor_copy, critic_copy = Actor(), Critic()
     actor_copy.load_numpy_state(actor.numpy_state())
     critic_copy.load_numpy_state(critic.numpy_state())
@@ -79,6 +81,64 @@ def bench_updates(actor: Actor, critic: Critic, count: int, precision: str) -> f
     for _ in range(count):
         update(learner, buffer, rng, settings, alpha=0.01)
     return (time.perf_counter() - started) / count * 1000.0
+
+
+def _filled_buffer(actor: Actor) -> ReplayBuffer:
+    buffer = ReplayBuffer()
+    for seed in range(0, 100, 10):  # 100 trajectories: 1e5 transitions
+        add_to_buffer(buffer, _trajectories(actor, 10, seed))
+    return buffer
+
+
+def _best_of(function: Callable[[], object], repeats: int, rounds: int = 5) -> float:
+    """Seconds per call: the best of ``rounds`` rounds of ``repeats`` calls, after one call."""
+    function()
+    best = float("inf")
+    for _ in range(rounds):
+        started = time.perf_counter()
+        for _ in range(repeats):
+            function()
+        best = min(best, (time.perf_counter() - started) / repeats)
+    return best
+
+
+def update_breakdown(
+    actor: Actor, critic: Critic, precision: str, repeats: int
+) -> dict[str, float]:
+    """Milliseconds of the pieces of one update (paper settings), after 50 warm-up updates.
+
+    The pieces are timed apart, each on the same sample, so they add up to about the whole.
+    """
+    buffer = _filled_buffer(actor)
+    net_actor, net_critic = Actor(), Critic()
+    net_actor.load_numpy_state(actor.numpy_state())
+    net_critic.load_numpy_state(critic.numpy_state())
+    learner = Learner.create(net_actor, net_critic, AdamSettings())
+    rng = np.random.default_rng(0)
+    settings = DPGSettings(precision=precision)
+    for _ in range(50):  # moments and weights as in training, not fresh
+        update(learner, buffer, rng, settings, alpha=0.01)
+    batch = buffer.batch(buffer.sample_indices(rng, settings.sample_size))
+    order = epoch_orders(rng, len(batch["rewards"]), settings.epochs)
+    q_target = critic_targets(net_actor, net_critic, batch, settings.gamma, precision)
+    mu_target = actor_targets(
+        net_actor, net_critic, batch["states"], 0.01, "autograd", 1e-5, precision
+    )
+    critic_inputs = np.concatenate([batch["states"], batch["actions"]], axis=1)
+    pieces: dict[str, Callable[[], object]] = {
+        "whole update": lambda: update(learner, buffer, rng, settings, alpha=0.01),
+        "sample + batch": lambda: buffer.batch(buffer.sample_indices(rng, 1000)),
+        "epoch orders (2)": lambda: [epoch_orders(rng, 1000, 5) for _ in range(2)],
+        "critic targets (eq. 15)": lambda: critic_targets(
+            net_actor, net_critic, batch, settings.gamma, precision
+        ),
+        "actor targets (eq. 16)": lambda: actor_targets(
+            net_actor, net_critic, batch["states"], 0.01, "autograd", 1e-5, precision
+        ),
+        "critic fit": lambda: fit(learner.critic, critic_inputs, q_target, order, 32, precision),
+        "actor fit": lambda: fit(learner.actor, batch["states"], mu_target, order, 32, precision),
+    }
+    return {name: 1e3 * _best_of(piece, repeats) for name, piece in pieces.items()}
 
 
 def bench_kernel_fit(critic: Critic, fits: int, precision: str) -> float:
@@ -146,6 +206,9 @@ def main() -> None:
         default=0,
         help="also time this many real trainer iterations",
     )
+    parser.add_argument(
+        "--breakdown", action="store_true", help="also time the pieces of one update"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(describe())
@@ -153,6 +216,10 @@ def main() -> None:
     actor, critic = Actor(), Critic()
     actor.initialise(rng)
     critic.initialise(rng)
+    if args.breakdown:
+        for precision in ("float32", "float64"):
+            for name, ms in update_breakdown(actor, critic, precision, 50).items():
+                print(f"{precision} {name + ':':30s} {ms:7.3f} ms")
     rollout_seconds = bench_rollouts(actor, args.rollouts)
     update_seconds = bench_updates(actor, critic, args.updates, "float64")
     update_seconds_32 = bench_updates(actor, critic, args.updates, "float32")
