@@ -6,12 +6,17 @@ mini-batches of 32 unless told otherwise). With torch, each Adam step on these t
 (5 x 40) networks costs ~400 us of per-operation dispatch, not arithmetic. Here one call
 of a numba kernel (:func:`_fit_kernel`) runs every epoch and mini-batch of a fit --
 gather, forward, backward (mean squared error) and Adam -- on the network's flat
-parameter vector, and the torch module is read once and written once per fit. The
-kernel allocates its buffers once per call; the forward pass is feature-major and the
-backward pass batch-major, so that each of a layer's three products runs its inner loop
-over contiguous memory in single-threaded, SIMD-vectorised loops (no BLAS, so no thread
-count can change a bit); ``error_model="numpy"`` lets the Adam loop vectorise (numba's
-default Python error model checks every division for zero, which kept it scalar).
+parameter vector, and the torch module is read once and written once per fit (a copy of
+the one vector its parameters view, :meth:`MultiLayerPerceptron.flat_parameters`). The
+kernel allocates its buffers once per call. Activations and deltas are feature-major
+(a layer as (width, rows)); each of a layer's three products runs on the register tiles of
+:mod:`kutta.agents.microkernel`, single-threaded (no BLAS, so no thread count can change a
+bit), with the bias and the ReLU (forward), the ReLU' mask and the batch-major copy of the
+deltas (backward) and the transposed store of the weight gradient done on the tile in
+registers; ``error_model="numpy"`` lets the Adam loop vectorise (numba's default Python
+error model checks every division for zero, which kept it scalar). Every sum is the one
+the plain products of :func:`~kutta.agents.microkernel.accumulate_product` make, bit for
+bit (``tests/unit/agents/test_microkernel.py``).
 
 The same compiled passes give the DPG targets: :func:`batch_forward` (eq. 15's bootstrap
 and eq. 16's ``mu(s)``) and :func:`input_gradient` (eq. 16's dQ/da, the critic's backward
@@ -342,12 +347,17 @@ def _fit_kernel(
     are rounded to it once per step). Layer l has weight W_l (sizes[l+1], sizes[l]) then
     bias b_l (sizes[l+1],) in ``params``. Every buffer is allocated once per call: the
     mini-batch is gathered straight into the input activations, the forward pass runs
-    feature-major (``acts_t``, layer l as (sizes[l], rows)) and keeps a batch-major copy
-    (``acts``, (rows, sizes[l])) for the backward pass, where ``delta`` (rows, n) and
-    ``delta_t`` (n, rows) hold the gradient of the batch loss with respect to a layer's
-    pre-activations. Each product (:func:`~kutta.agents.microkernel.accumulate_product`,
-    register tiles) reads contiguous rows: W acts_t forward, delta_t acts for the weight
-    gradient, delta W for the deltas below.
+    feature-major (``acts_t``, layer l as (sizes[l], rows); bias and ReLU on the tiles,
+    :func:`_dense`). In the backward pass ``deltas`` (rows, n) and ``deltas_t`` (n, rows)
+    hold the gradient of the batch loss with respect to a layer's pre-activations, in two
+    slots (this layer's, the one below's). Per layer: the weight gradient from the
+    feature-major inputs and the batch-major deltas
+    (:func:`~kutta.agents.microkernel.transposed_weight_gradient`), the bias gradient
+    (sums over ``deltas_t`` rows) and the deltas below in both layouts, masked by ReLU'
+    (:func:`~kutta.agents.microkernel.masked_back_product`). A layer whose width is not a
+    multiple of 4 (the output) takes its weight gradient from
+    :func:`~kutta.agents.microkernel.accumulate_product` and a batch-major copy of its
+    inputs (``acts``), which sums its rows as the tiles do not.
     """
     dtype = params.dtype
     layers = sizes.size - 1
@@ -377,11 +387,15 @@ def _fit_kernel(
         batches = 0
         for begin in range(0, count, batch_size):
             rows = min(batch_size, count - begin)
-            for i in range(rows):  # gather the mini-batch, in both layouts
+            for i in range(rows):  # gather the mini-batch, feature-major
                 sample = order[epoch, begin + i]
                 for k in range(n0):
-                    acts[i * n0 + k] = inputs[sample, k]
                     acts_t[k * rows + i] = inputs[sample, k]
+            if sizes[1] % 4 != 0:  # and batch-major, for the first layer's weight gradient
+                for i in range(rows):
+                    sample = order[epoch, begin + i]
+                    for k in range(n0):
+                        acts[i * n0 + k] = inputs[sample, k]
             for layer in range(layers):  # forward
                 n_in, n_out = sizes[layer], sizes[layer + 1]
                 below_t = acts_t[units[layer] * rows : units[layer + 1] * rows]

@@ -14,6 +14,14 @@ machine without 256-bit vectors LLVM splits them into narrower ones (correct, le
 Rows and columns that do not fill a tile go through plain loops. The sums run over k in
 order with one rounding per fused multiply-add; ``tests/unit/agents/test_microkernel.py``
 checks every shape class against float64 numpy products.
+
+The fits also use variants of the tile (:class:`_Tile`) that do a layer's other work on
+the tile while it is in registers: start from the bias and apply the ReLU
+(:func:`dense_relu_product`), read ``a`` transposed, apply ReLU's derivative as a mask and
+store the result in both layouts (:func:`masked_back_product`), or store it transposed
+(:func:`transposed_weight_gradient`). Each makes the same sums as
+:func:`accumulate_product` of the same product, bit for bit, so the fits' numbers do not
+depend on which path ran; the tests check that too.
 """
 
 from __future__ import annotations
