@@ -6,12 +6,17 @@ mini-batches of 32 unless told otherwise). With torch, each Adam step on these t
 (5 x 40) networks costs ~400 us of per-operation dispatch, not arithmetic. Here one call
 of a numba kernel (:func:`_fit_kernel`) runs every epoch and mini-batch of a fit --
 gather, forward, backward (mean squared error) and Adam -- on the network's flat
-parameter vector, and the torch module is read once and written once per fit. The
-kernel allocates its buffers once per call; the forward pass is feature-major and the
-backward pass batch-major, so that each of a layer's three products runs its inner loop
-over contiguous memory in single-threaded, SIMD-vectorised loops (no BLAS, so no thread
-count can change a bit); ``error_model="numpy"`` lets the Adam loop vectorise (numba's
-default Python error model checks every division for zero, which kept it scalar).
+parameter vector, and the torch module is read once and written once per fit (a copy of
+the one vector its parameters view, :meth:`MultiLayerPerceptron.flat_parameters`). The
+kernel allocates its buffers once per call. Activations and deltas are feature-major
+(a layer as (width, rows)); each of a layer's three products runs on the register tiles of
+:mod:`kutta.agents.microkernel`, single-threaded (no BLAS, so no thread count can change a
+bit), with the bias and the ReLU (forward), the ReLU' mask and the batch-major copy of the
+deltas (backward) and the transposed store of the weight gradient done on the tile in
+registers; ``error_model="numpy"`` lets the Adam loop vectorise (numba's default Python
+error model checks every division for zero, which kept it scalar). Every sum is the one
+the plain products of :func:`~kutta.agents.microkernel.accumulate_product` make, bit for
+bit (``tests/unit/agents/test_microkernel.py``).
 
 The same compiled passes give the DPG targets: :func:`batch_forward` (eq. 15's bootstrap
 and eq. 16's ``mu(s)``) and :func:`input_gradient` (eq. 16's dQ/da, the critic's backward
@@ -37,7 +42,12 @@ import numba
 import numpy as np
 
 from kutta import checks
-from kutta.agents.microkernel import accumulate_product
+from kutta.agents.microkernel import (
+    accumulate_product,
+    dense_relu_product,
+    masked_back_product,
+    transposed_weight_gradient,
+)
 from kutta.agents.networks import MultiLayerPerceptron
 from kutta.errors import ParameterError, SimulationError
 
@@ -193,16 +203,15 @@ def _dense(
     n_out, n_in = above.shape[0], below.shape[0]
     rows = below.shape[1]
     bias = offset + n_out * n_in
+    weights = params[offset:bias].reshape(n_out, n_in)
+    if relu:  # bias, product and ReLU on the register tiles
+        dense_relu_product(weights, below, above, params[bias : bias + n_out])
+        return
     for o in range(n_out):
         value = params[bias + o]
         for i in range(rows):
             above[o, i] = value
-    accumulate_product(params[offset:bias].reshape(n_out, n_in), below, above)
-    if relu:
-        for o in range(n_out):
-            for i in range(rows):
-                if above[o, i] <= 0.0:
-                    above[o, i] = 0  # an int constant: no float64 arithmetic in float32
+    accumulate_product(weights, below, above)
 
 
 #: Rows of one block of :func:`batch_forward` and :func:`input_gradient`.
@@ -282,30 +291,36 @@ def input_gradient(params: np.ndarray, sizes: np.ndarray, inputs: np.ndarray) ->
     width = sizes.max()
     out = np.empty((count, sizes[0]), dtype=params.dtype)
     acts_t = np.empty(sizes.sum() * _BLOCK_ROWS, dtype=params.dtype)
-    delta = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
+    deltas = np.empty((2, width * _BLOCK_ROWS), dtype=params.dtype)
+    deltas_t = np.empty((2, width * _BLOCK_ROWS), dtype=params.dtype)
     back = np.empty(width * _BLOCK_ROWS, dtype=params.dtype)
-    zero = out[:0].sum()  # 0 in the arithmetic's dtype
+    ones = np.ones(sizes[0] * _BLOCK_ROWS, dtype=params.dtype)  # no ReLU' below the inputs
     for first in range(0, count, _BLOCK_ROWS):
         rows = min(_BLOCK_ROWS, count - first)
         _forward_rows(params, sizes, offsets, inputs, first, rows, acts_t)
-        delta[: rows * sizes[layers]] = 1
+        deltas[0, : rows * sizes[layers]] = 1
+        deltas_t[0, : rows * sizes[layers]] = 1
         start = (sizes.sum() - sizes[layers]) * rows  # the output layer's activations
+        current = 0
         for layer in range(layers - 1, -1, -1):
             n_in, n_out = sizes[layer], sizes[layer + 1]
             start -= n_in * rows  # this layer's inputs, (n_in, rows)
             weights = params[offsets[layer] : offsets[layer] + n_out * n_in].reshape(n_out, n_in)
-            entering = back[: rows * n_in].reshape(rows, n_in)
-            entering[:] = 0
-            accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, entering)
+            mask_t = ones if layer == 0 else acts_t[start : start + n_in * rows]
+            below = 1 - current
+            entering = deltas[below, : rows * n_in].reshape(rows, n_in)
+            masked_back_product(  # the same sums as delta @ weights, and ReLU'
+                weights,
+                deltas_t[current, : n_out * rows].reshape(n_out, rows),
+                deltas[current, : rows * n_out].reshape(rows, n_out),
+                mask_t[: n_in * rows].reshape(n_in, rows),
+                deltas_t[below, : n_in * rows].reshape(n_in, rows),
+                entering,
+                back[: rows * n_in].reshape(rows, n_in),
+            )
+            current = below
             if layer == 0:
                 out[first : first + rows] = entering
-            else:
-                for i in range(rows):
-                    for k in range(n_in):
-                        value = entering[i, k]
-                        if acts_t[start + k * rows + i] <= 0.0:
-                            value = zero
-                        delta[i * n_in + k] = value
     return out
 
 
@@ -332,12 +347,17 @@ def _fit_kernel(
     are rounded to it once per step). Layer l has weight W_l (sizes[l+1], sizes[l]) then
     bias b_l (sizes[l+1],) in ``params``. Every buffer is allocated once per call: the
     mini-batch is gathered straight into the input activations, the forward pass runs
-    feature-major (``acts_t``, layer l as (sizes[l], rows)) and keeps a batch-major copy
-    (``acts``, (rows, sizes[l])) for the backward pass, where ``delta`` (rows, n) and
-    ``delta_t`` (n, rows) hold the gradient of the batch loss with respect to a layer's
-    pre-activations. Each product (:func:`~kutta.agents.microkernel.accumulate_product`,
-    register tiles) reads contiguous rows: W acts_t forward, delta_t acts for the weight
-    gradient, delta W for the deltas below.
+    feature-major (``acts_t``, layer l as (sizes[l], rows); bias and ReLU on the tiles,
+    :func:`_dense`). In the backward pass ``deltas`` (rows, n) and ``deltas_t`` (n, rows)
+    hold the gradient of the batch loss with respect to a layer's pre-activations, in two
+    slots (this layer's, the one below's). Per layer: the weight gradient from the
+    feature-major inputs and the batch-major deltas
+    (:func:`~kutta.agents.microkernel.transposed_weight_gradient`), the bias gradient
+    (sums over ``deltas_t`` rows) and the deltas below in both layouts, masked by ReLU'
+    (:func:`~kutta.agents.microkernel.masked_back_product`). A layer whose width is not a
+    multiple of 4 (the output) takes its weight gradient from
+    :func:`~kutta.agents.microkernel.accumulate_product` and a batch-major copy of its
+    inputs (``acts``), which sums its rows as the tiles do not.
     """
     dtype = params.dtype
     layers = sizes.size - 1
@@ -348,8 +368,8 @@ def _fit_kernel(
         units[layer + 1] = units[layer] + sizes[layer]
     acts_t = np.empty(units[layers + 1] * batch_size, dtype=dtype)
     acts = np.empty(units[layers + 1] * batch_size, dtype=dtype)
-    delta = np.empty(width * batch_size, dtype=dtype)
-    delta_t = np.empty(width * batch_size, dtype=dtype)
+    deltas = np.empty((2, width * batch_size), dtype=dtype)  # this layer's, the one below's
+    deltas_t = np.empty((2, width * batch_size), dtype=dtype)
     back = np.empty(width * batch_size, dtype=dtype)
     grad = np.empty(params.size, dtype=dtype)
     typed = np.zeros(8, dtype=dtype)  # the step's Adam scalars in the arithmetic's dtype, 0
@@ -367,11 +387,15 @@ def _fit_kernel(
         batches = 0
         for begin in range(0, count, batch_size):
             rows = min(batch_size, count - begin)
-            for i in range(rows):  # gather the mini-batch, in both layouts
+            for i in range(rows):  # gather the mini-batch, feature-major
                 sample = order[epoch, begin + i]
                 for k in range(n0):
-                    acts[i * n0 + k] = inputs[sample, k]
                     acts_t[k * rows + i] = inputs[sample, k]
+            if sizes[1] % 4 != 0:  # and batch-major, for the first layer's weight gradient
+                for i in range(rows):
+                    sample = order[epoch, begin + i]
+                    for k in range(n0):
+                        acts[i * n0 + k] = inputs[sample, k]
             for layer in range(layers):  # forward
                 n_in, n_out = sizes[layer], sizes[layer + 1]
                 below_t = acts_t[units[layer] * rows : units[layer + 1] * rows]
@@ -383,8 +407,8 @@ def _fit_kernel(
                     above_t.reshape(n_out, rows),
                     layer < layers - 1,
                 )
-                if layer < layers - 1:  # the batch-major copy for the backward pass
-                    above = acts[units[layer + 1] * rows :]
+                if layer < layers - 1 and sizes[layer + 2] % 4 != 0:
+                    above = acts[units[layer + 1] * rows :]  # batch-major, for the layer above
                     for o in range(n_out):
                         for i in range(rows):
                             above[i * n_out + o] = above_t[o * rows + i]
@@ -392,6 +416,7 @@ def _fit_kernel(
             size = rows * n_last  # mean squared error and its gradient
             scale = 2.0 / size
             batch_loss = 0.0
+            delta, delta_t = deltas[0], deltas_t[0]
             for i in range(rows):
                 sample = order[epoch, begin + i]
                 for o in range(n_last):
@@ -401,32 +426,39 @@ def _fit_kernel(
                     delta_t[o * rows + i] = delta[i * n_last + o]
             loss_sum += batch_loss / size
             batches += 1
+            current = 0
             for layer in range(layers - 1, -1, -1):  # backward
                 n_in, n_out = sizes[layer], sizes[layer + 1]
                 w0 = offsets[layer]
                 b0 = w0 + n_out * n_in
-                gradient_t = delta_t[: n_out * rows].reshape(n_out, rows)
+                gradient = deltas[current, : rows * n_out].reshape(rows, n_out)
+                gradient_t = deltas_t[current, : n_out * rows].reshape(n_out, rows)
                 weight_grad = grad[w0:b0].reshape(n_out, n_in)
-                weight_grad[:] = 0
-                entering = acts[units[layer] * rows : units[layer + 1] * rows].reshape(rows, n_in)
-                accumulate_product(gradient_t, entering, weight_grad)
+                entering_t = acts_t[units[layer] * rows : units[layer + 1] * rows]
+                entering_t = entering_t.reshape(n_in, rows)
+                if n_out % 4 == 0:  # the same sums, from the feature-major inputs
+                    transposed_weight_gradient(entering_t, gradient, weight_grad)
+                else:
+                    weight_grad[:] = 0
+                    entering = acts[units[layer] * rows : units[layer + 1] * rows]
+                    accumulate_product(gradient_t, entering.reshape(rows, n_in), weight_grad)
                 for o in range(n_out):
                     total = zero
                     for i in range(rows):
                         total += gradient_t[o, i]
                     grad[b0 + o] = total
                 if layer > 0:
-                    below = back[: rows * n_in].reshape(rows, n_in)
-                    below[:] = 0
-                    weights = params[w0:b0].reshape(n_out, n_in)
-                    accumulate_product(delta[: rows * n_out].reshape(rows, n_out), weights, below)
-                    for i in range(rows):
-                        for k in range(n_in):
-                            value = below[i, k]
-                            if entering[i, k] <= 0.0:
-                                value = zero
-                            delta[i * n_in + k] = value
-                            delta_t[k * rows + i] = value
+                    below = 1 - current
+                    masked_back_product(
+                        params[w0:b0].reshape(n_out, n_in),
+                        gradient_t,
+                        gradient,
+                        entering_t,
+                        deltas_t[below, : n_in * rows].reshape(n_in, rows),
+                        deltas[below, : rows * n_in].reshape(rows, n_in),
+                        back[: rows * n_in].reshape(rows, n_in),
+                    )
+                    current = below
             step += 1  # Adam, as torch.optim.Adam
             typed[0] = lr / (1.0 - beta1**step)
             typed[1] = math.sqrt(1.0 - beta2**step)
