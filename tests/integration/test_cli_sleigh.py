@@ -113,5 +113,5 @@ def test_help_keeps_units_in_brackets() -> None:
     # Rich markup would read "[s]" as a style tag and print "Simulated time ."
     result = runner.invoke(app, ["swim", "--help"])
     assert result.exit_code == 0
-    assert "Simulated time [s]." in result.output
+    assert "Simulated time [s];" in result.output
     assert "(default: every core)" in runner.invoke(app, ["train", "--help"]).output
