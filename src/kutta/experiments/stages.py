@@ -139,6 +139,8 @@ def _run_jobs(
     )
     with progress:
         results = run_all(list(jobs.values()), context.executor, after)
+    for result in results:  # relative to the output folder, so a moved folder stays readable
+        result["run_dir"] = Path(result["run_dir"]).relative_to(context.out).as_posix()
     return dict(zip(names, results, strict=True))
 
 
