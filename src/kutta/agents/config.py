@@ -11,6 +11,7 @@ configuration is written into the run directory as ``config.toml``.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import tomllib
 import typing
@@ -51,6 +52,49 @@ CURVE_TARGETS = (0.8, 2.5)
 EVALUATION_SEED = 12345
 #: The task's defaults (the paper's dt, episode length and tau_m).
 _TASK = TaskConfig()
+#: How a run chooses its ``best`` checkpoint (:class:`SelectionSettings`).
+SELECTION_KINDS = ("exploration", "evaluation")
+#: Seed of the selection episodes: neither the evaluation episodes' nor the evaluation
+#: grid's (kutta.experiments.controller_grid), so a checkpoint chosen on them is then
+#: measured on starts it was not chosen on.
+SELECTION_SEED = 1000
+
+
+@dataclass(frozen=True)
+class SelectionSettings:
+    """How a run picks the actor and critic it keeps as ``best``.
+
+    Attributes:
+        kind: ``"exploration"`` (the paper's runs: the iteration whose exploratory
+            trajectories had the highest epoch reward) or ``"evaluation"``: the learner
+            after the iteration's updates whose deterministic selection episodes score the
+            highest mean reward per step (eq. 13), measured every ``every`` iterations
+            and at the last.
+        every: iterations between two selection measurements (``"evaluation"`` only).
+        targets: u_t of the constant-heading selection episodes [BL/s].
+        heading_step: one more episode at the middle target whose theta_t steps by this
+            at half the episode [rad] (0: none).
+    """
+
+    kind: str = "exploration"
+    every: int = 10
+    targets: tuple[float, ...] = (0.5, 1.5, 2.5)
+    heading_step: float = math.pi / 4
+
+    def __post_init__(self) -> None:
+        if self.kind not in SELECTION_KINDS:
+            raise ParameterError(
+                f"selection.kind must be one of {', '.join(SELECTION_KINDS)}, got {self.kind!r}"
+            )
+        checks.positive_int("selection.every", self.every)
+        if not self.targets:
+            raise ParameterError("selection.targets must list at least one target speed")
+        targets = tuple(checks.non_negative("selection.targets", v) for v in self.targets)
+        object.__setattr__(self, "targets", targets)
+        step = checks.finite("selection.heading_step", self.heading_step)
+        if abs(step) > math.pi:
+            raise ParameterError(f"selection.heading_step must be within [-pi, pi], got {step!r}")
+        object.__setattr__(self, "heading_step", step)
 
 
 @dataclass(frozen=True)
@@ -194,6 +238,8 @@ class TrainConfig:
         progress_bar: show a progress bar on stderr.
         heading_curriculum: theta_target changing within episodes (beyond the paper;
             off by default, ``kind = "none"``).
+        selection: how the ``best`` checkpoint is chosen (the paper's epoch reward by
+            default; deterministic selection episodes with ``kind = "evaluation"``).
     """
 
     stage: str = "surrogate-dpg"
@@ -213,6 +259,7 @@ class TrainConfig:
     dpg: DPGSettings = field(default_factory=DPGSettings)
     curriculum: Curriculum = field(default_factory=Curriculum)
     heading_curriculum: HeadingCurriculum = field(default_factory=HeadingCurriculum)
+    selection: SelectionSettings = field(default_factory=SelectionSettings)
     init: InitConfig = field(default_factory=InitConfig)
     pretrain: PretrainSettings = field(default_factory=PretrainSettings)
 
@@ -258,6 +305,7 @@ def check_resolved(config: TrainConfig) -> None:
         raise ParameterError(f"[{table}] {error}") from None
     for key, values in (
         ("evaluation_targets", config.evaluation_targets),
+        ("selection.targets", config.selection.targets),
         ("pretrain.u_target", (config.pretrain.u_target,)),
     ):
         for value in values:

@@ -7,8 +7,10 @@ A DPG iteration (section "Deterministic policy gradient ..."):
 2. run the m trajectories with the exploratory policy -- one batched rollout on the
    sleigh -- and append their transitions to the buffer;
 3. perform n DPG updates (:func:`kutta.agents.dpg.update`), alpha = 0 while frozen;
-4. record the metrics, keep the best actor (highest epoch reward: the mean over the m
-   trajectories of their summed reward), log, checkpoint every K iterations.
+4. record the metrics, keep the best actor (the paper's: highest epoch reward, the mean over
+   the m trajectories of their summed reward; with ``selection.kind = "evaluation"`` the
+   highest mean reward per step of deterministic selection episodes), log, checkpoint every
+   K iterations.
 
 The swimmer stages are the same loop with ``environment.backend = "swimmer"``. Every
 random draw comes from one numpy generator seeded by ``config.seed`` (its state is in
@@ -50,6 +52,8 @@ from kutta.agents.checkpoint import (
 )
 from kutta.agents.config import (
     EVALUATION_SEED,
+    SELECTION_SEED,
+    SelectionSettings,
     TrainConfig,
     check_resolved,
     config_to_toml,
@@ -59,7 +63,7 @@ from kutta.agents.dpg import Learner, update
 from kutta.agents.networks import STATE_SIZE, Actor, Critic, state_size
 from kutta.agents.policy_record import policy_record
 from kutta.agents.pretrain import PretrainResult, pretrain
-from kutta.agents.rollout import EpisodeSpec, Trajectory, rollout_episodes
+from kutta.agents.rollout import EpisodeSpec, HeadingSchedule, Trajectory, rollout_episodes
 from kutta.errors import ParameterError
 from kutta.fileio import append_text, read_json_object, write_json, write_text
 from kutta.parallel.executors import Executor
@@ -80,11 +84,14 @@ METRIC_COLUMNS = (
 TIME_COLUMNS = ("iteration_seconds", "elapsed_seconds")
 #: Columns of the heading curriculum's limits (only when it is on): [rad] and [rad/s].
 HEADING_COLUMNS = ("heading_step_max", "heading_rate_max")
+#: The column of the selection score (``selection.kind = "evaluation"``): mean reward per step.
+SELECTION_COLUMN = "selection_reward"
 
 
 @dataclass(frozen=True)
 class TrainResult:
-    """Where a run ended: its directory, iterations done, best epoch reward and iteration."""
+    """Where a run ended: its directory, iterations done, the best score (epoch reward, or
+    the selection score of ``selection.kind = "evaluation"``) and its iteration."""
 
     run_dir: Path
     iterations: int
@@ -272,6 +279,7 @@ class _Run:
             *METRIC_COLUMNS,
             *(HEADING_COLUMNS if self.config.heading_curriculum.enabled else ()),
             *(evaluations if self.config.evaluate_every else []),
+            *((SELECTION_COLUMN,) if self.config.selection.kind == "evaluation" else ()),
             *TIME_COLUMNS,
         ]
 
@@ -329,10 +337,35 @@ def _iteration(run: _Run) -> dict[str, Any]:
         )
         for u, trajectory in zip(config.evaluation_targets, done, strict=True):
             row[evaluation_column(u)] = trajectory.total_reward
-    if row["episode_reward"] > run.best_reward:
-        run.best_reward, run.best_iteration = row["episode_reward"], it
-        run.best = acting
+    if config.selection.kind == "exploration":
+        if row["episode_reward"] > run.best_reward:
+            run.best_reward, run.best_iteration = row["episode_reward"], it
+            run.best = acting
+    elif it % config.selection.every == 0 or it == config.iterations - 1:
+        learned = {
+            "actor": run.learner.actor.network.numpy_state(),
+            "critic": run.learner.critic.network.numpy_state(),
+        }
+        episodes = selection_episodes(config.selection, seconds)
+        done = rollout_episodes(learned["actor"], run.environment, episodes, run.executor)
+        score = float(np.mean([t.rewards.mean() for t in done]))
+        row[SELECTION_COLUMN] = score
+        if score > run.best_reward:
+            run.best_reward, run.best_iteration = score, it
+            run.best = learned
     return row
+
+
+def selection_episodes(settings: SelectionSettings, seconds: float) -> list[EpisodeSpec]:
+    """The deterministic episodes a ``selection.kind = "evaluation"`` run is chosen on:
+    one per target at constant heading, and one at the middle target whose theta_t steps by
+    ``heading_step`` at half the ``seconds`` [s] episode, all from :data:`SELECTION_SEED`."""
+    episodes = [EpisodeSpec(seed=SELECTION_SEED, u_target=u) for u in settings.targets]
+    if settings.heading_step:
+        middle = sorted(settings.targets)[len(settings.targets) // 2]
+        step = HeadingSchedule((0.0, 0.5 * seconds), (0.0, settings.heading_step), (0.0, 0.0))
+        episodes.append(EpisodeSpec(seed=SELECTION_SEED, u_target=middle, heading=step))
+    return episodes
 
 
 def _check_resumable(config: TrainConfig, run_dir: Path) -> None:

@@ -10,6 +10,7 @@ from kutta import checks
 from kutta.errors import ParameterError
 
 if TYPE_CHECKING:
+    from kutta.agents.config import SelectionSettings
     from kutta.experiments.controller_grid import EvaluationGrid
 
 #: Names of the budgets.
@@ -39,6 +40,10 @@ class Budget:
             when no stages are named (``--baselines/--no-baselines`` overrides it).
         grid_seeds: seeds of the ``baselines`` stage's evaluation grid (the first of
             the default grid's 0, 1, 2).
+        selections: times each surrogate and swimmer run measures its learner on the
+            deterministic selection episodes and keeps the best as ``best``
+            (``selection.kind = "evaluation"``, deviation 45); 0 keeps the paper's rule,
+            the best epoch reward.
     """
 
     name: str
@@ -53,6 +58,7 @@ class Budget:
     baseline_budget: str = "quick"
     baselines_by_default: bool = False
     grid_seeds: int = 1
+    selections: int = 3
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -68,6 +74,9 @@ class Budget:
         checks.positive("tracking_seconds", self.tracking_seconds)
         checks.positive("evaluation_seconds", self.evaluation_seconds)
         checks.positive_int("grid_seeds", self.grid_seeds)
+        if isinstance(self.selections, bool) or not isinstance(self.selections, int):
+            raise ParameterError(f"selections must be a whole number, got {self.selections!r}")
+        checks.non_negative("selections", self.selections)
         if self.baseline_budget not in ("quick", "full"):
             raise ParameterError(
                 f"baseline_budget must be quick or full, got {self.baseline_budget!r}"
@@ -83,6 +92,15 @@ class Budget:
 
         seeds = tuple(range(self.grid_seeds))
         return EvaluationGrid(**{**DEFAULT_GRID.describe(), "seeds": seeds})
+
+    def selection(self, iterations: int) -> SelectionSettings:
+        """How a run of ``iterations`` chooses its best checkpoint: measured about
+        :attr:`selections` times on the selection episodes, or the paper's rule if 0."""
+        from kutta.agents.config import SelectionSettings
+
+        if self.selections == 0:
+            return SelectionSettings()
+        return SelectionSettings(kind="evaluation", every=max(1, -(-iterations // self.selections)))
 
     def as_dict(self) -> dict[str, object]:
         """A TOML/JSON-ready dictionary."""
@@ -105,6 +123,7 @@ FULL = Budget(
     baseline_budget="full",
     baselines_by_default=True,
     grid_seeds=3,
+    selections=10,
 )
 QUICK = Budget("quick", 1, 120, (0, 20, 40, 60, 100), 5, 8, 25, 150.0)
 

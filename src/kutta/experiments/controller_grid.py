@@ -37,6 +37,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from kutta import checks
+from kutta.agents.config import SELECTION_SEED, SelectionSettings
 from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.task import (
     OBSERVATION_FIELDS,
@@ -336,10 +337,16 @@ def _target_speed(name: str, value: object) -> float:
 
 #: The evaluation grid of ``docs/evaluation.md``: 9 cases x 3 seeds = 27 episodes.
 DEFAULT_GRID = EvaluationGrid()
-#: The cheaper grid of :func:`select_best`: u_t = 0.5, 1.5, 2.5, one +pi/4 step, one seed
-#: (1000, not one of the evaluation grid's seeds: the chosen checkpoint is then measured on
-#: starts it was not chosen on). 4 episodes.
-SELECTION_GRID = EvaluationGrid(speeds=(0.5, 1.5, 2.5), heading_steps=(math.pi / 4,), seeds=(1000,))
+#: The cheaper grid of :func:`select_best`: the targets, heading step and seed of the
+#: trainer's selection episodes (``selection.kind = "evaluation"``, SelectionSettings'
+#: defaults: u_t = 0.5, 1.5, 2.5, one +pi/4 step, seed 1000, not one of the evaluation
+#: grid's seeds, so the chosen checkpoint is then measured on starts it was not chosen on),
+#: here from the grid's drawn start rather than from rest. 4 episodes.
+SELECTION_GRID = EvaluationGrid(
+    speeds=SelectionSettings().targets,
+    heading_steps=(SelectionSettings().heading_step,),
+    seeds=(SELECTION_SEED,),
+)
 
 
 # -- running a batch --------------------------------------------------------------------------

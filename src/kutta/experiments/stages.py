@@ -98,6 +98,7 @@ def _surrogate_config(context: Context, stage: str, fit: str, seed: int) -> Trai
         curriculum=dataclasses.replace(base.curriculum, starts=tuple(budget.curriculum_starts)),
         evaluate_every=budget.evaluate_every,
         environment=dataclasses.replace(base.environment, sleigh_params=fitted),
+        selection=budget.selection(budget.surrogate_iterations),
         seed=seed,
     )
 
@@ -238,6 +239,7 @@ def _swimmer_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str]
     sizes = {
         "iterations": budget.swimmer_trajectories,
         "updates_per_iteration": budget.swimmer_updates,
+        "selection": budget.selection(budget.swimmer_trajectories),
     }
     planned = []
     for seed in range(budget.seeds):
