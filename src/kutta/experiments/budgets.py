@@ -42,7 +42,7 @@ class Budget:
             the default grid's 0, 1, 2).
         selections: times each surrogate and swimmer run measures its learner on the
             deterministic selection episodes and keeps the best as ``best``
-            (``selection.kind = "evaluation"``, deviation 45); 0 keeps the paper's rule,
+            (``selection.kind = "evaluation"``, deviation 44); 0 keeps the paper's rule,
             the best epoch reward.
     """
 
