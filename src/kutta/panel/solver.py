@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -315,12 +316,11 @@ class StepSystem:
         result = self._kernel(np.ascontiguousarray(velocity, dtype=np.float64))
         return float(result[5]), float(result[6]), float(result[7])
 
-    def _kernel(
-        self, vel: np.ndarray
-    ) -> tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, float, float, float]:
+    def kernel_arguments(self) -> tuple[Any, ...]:
+        """The arrays and numbers :func:`kutta.panel.pressure.evaluate_step` takes after the
+        velocity, in its order (what :func:`kutta.panel.newton.solve_body` iterates on)."""
         body = self.body
-        return pressure.evaluate_step(
-            vel,
+        return (
             self.relative_basis,
             self.flow0,
             self.flow1,
@@ -336,6 +336,11 @@ class StepSystem:
             body.weights_moment,
             self.mode,
         )
+
+    def _kernel(
+        self, vel: np.ndarray
+    ) -> tuple[float, bool, np.ndarray, np.ndarray, np.ndarray, float, float, float]:
+        return pressure.evaluate_step(vel, *self.kernel_arguments())
 
     def evaluate(self, velocity: np.ndarray) -> StepSolution:
         """The flow and loads for body velocity (u, v, omega) [BL/s, BL/s, rad/s], body frame."""

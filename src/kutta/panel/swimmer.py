@@ -33,19 +33,14 @@ from kutta import checks
 from kutta.errors import ParameterError, SimulationError
 from kutta.fileio import read_toml_table
 from kutta.frames import rotation, to_world
-from kutta.panel import DEFAULT_PANELS, geometry
+from kutta.panel import DEFAULT_PANELS, geometry, newton
 from kutta.panel.flow import UnsteadyFlow, adams_bashforth, copied
 from kutta.panel.geometry import Contour
-from kutta.panel.solver import BodySolver, SolverOptions, StepSystem, backward_difference
+from kutta.panel.solver import BodySolver, SolverOptions, backward_difference
 
 #: Foil shapes selectable by name (besides any NACA 4-digit code "naca" + MPTT and a
 #: Selig/Lednicer ``.dat`` file, see :func:`default_geometry`).
 FOILS = ("naca0018", "joukowski")
-#: Relative step of the finite-difference Jacobian of the body-fluid iteration.
-_FD_STEP = 1e-7
-#: Iteration after which a step that has not converged rebuilds its Jacobian by finite
-#: differences (the one reused from earlier steps and updated by Broyden may be stale).
-_FRESH_JACOBIAN = 8
 #: Times a solver step whose body-fluid iteration fails is halved before giving up.
 _MAX_HALVINGS = 3
 
@@ -149,23 +144,6 @@ class SwimmerParams:
             return cls(**table)
         except TypeError as error:
             raise ParameterError(f"{os.fspath(path)}: {error}") from None
-
-
-def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """matrix^-1 rhs for a 3 x 3 system by its adjugate (no LAPACK call per iteration)."""
-    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
-    r0, r1, r2 = rhs.tolist()
-    det = a * (e * i - f * h) + b * (f * g - d * i) + c * (d * h - e * g)
-    if det == 0.0 or not math.isfinite(det):
-        return np.full(3, math.nan)
-    solution = np.array(
-        [
-            (e * i - f * h) * r0 + (c * h - b * i) * r1 + (b * f - c * e) * r2,
-            (f * g - d * i) * r0 + (a * i - c * g) * r1 + (c * d - a * f) * r2,
-            (d * h - e * g) * r0 + (b * g - a * h) * r1 + (a * e - b * d) * r2,
-        ]
-    )
-    return np.asarray(solution / det)
 
 
 class Swimmer:
@@ -368,37 +346,6 @@ class Swimmer:
         ratio = h / self.flow.last_dt
         return rate, history, self._velocity + ratio * (self._velocity - previous)
 
-    def _residual(
-        self, system: StepSystem, velocity: np.ndarray, tau: float, rate: float, history: np.ndarray
-    ) -> np.ndarray:
-        """(3,) residual of the body's equations (BDF2 in the velocity) at ``velocity``."""
-        fx, fy, moment = system.loads(velocity)
-        u, v, w = velocity
-        m = self.params.mass
-        residual = self._mass_diagonal * (rate * velocity - history)
-        residual += self._damping_diagonal * velocity
-        residual[0] -= m * w * v + fx
-        residual[1] += m * w * u - fy
-        residual[2] -= moment + tau
-        return np.asarray(residual)
-
-    def _fd_jacobian(
-        self,
-        system: StepSystem,
-        velocity: np.ndarray,
-        base: np.ndarray,
-        tau: float,
-        rate: float,
-        history: np.ndarray,
-    ) -> np.ndarray:
-        jac = np.empty((3, 3))
-        for k in range(3):
-            shifted = velocity.copy()
-            delta = _FD_STEP * max(1.0, abs(velocity[k]))
-            shifted[k] += delta
-            jac[:, k] = (self._residual(system, shifted, tau, rate, history) - base) / delta
-        return jac
-
     def _attempt(self, tau: float, h: float) -> None:
         """One solver step of ``h``; raises SimulationError, changing nothing, on failure."""
         step = self.flow.steps + 1
@@ -407,34 +354,35 @@ class Swimmer:
         position = self._position + increment[:2]
         heading = self._heading + float(increment[2])
         system = self.flow.prepare(position, heading, self._velocity, np.zeros(2), h)
-        rate, history, velocity = self._history(h)
+        rate, history, guess = self._history(h)
         key = (h, rate)
-        jacobian = (
-            None if self._jacobian is None or key != self._jacobian_key else (self._jacobian.copy())
+        start = self._jacobian if self._jacobian is not None else np.zeros((3, 3))
+        reuse = self._jacobian is not None and key == self._jacobian_key
+        body = (
+            self._mass_diagonal,
+            self._damping_diagonal,
+            float(self.params.mass),
+            float(tau),
+            float(rate),
+            np.ascontiguousarray(history, dtype=np.float64),
         )
-        correction_size = math.inf
-        last: tuple[np.ndarray, np.ndarray] | None = None
-        for iteration in range(self.params.max_iterations):
-            residual = self._residual(system, velocity, tau, rate, history)
-            self.iterations += 1
-            if jacobian is None or iteration == _FRESH_JACOBIAN:
-                jacobian = self._fd_jacobian(system, velocity, residual, tau, rate, history)
-            elif last is not None:  # Broyden's update of the reused Jacobian
-                dv, dr = velocity - last[0], residual - last[1]
-                jacobian += np.outer(dr - jacobian @ dv, dv) / float(dv @ dv)
-            correction = -_solve3(jacobian, residual)
-            correction_size = float(np.max(np.abs(correction)))
-            if not math.isfinite(correction_size) or correction_size < self.params.tolerance:
-                break
-            last = (velocity, residual)
-            velocity = velocity + correction
-        else:
+        velocity, jacobian, iterations, status, correction_size = newton.solve_body(
+            system.kernel_arguments(),
+            body,
+            np.ascontiguousarray(guess, dtype=np.float64),
+            start,
+            reuse,
+            float(self.params.tolerance),
+            int(self.params.max_iterations),
+        )
+        self.iterations += iterations
+        if status == newton.NOT_CONVERGED:
             raise SimulationError(
                 f"step {step}: added-mass iteration did not converge in "
                 f"{self.params.max_iterations} iterations, velocity residual "
                 f"{correction_size:.3e} > tolerance {self.params.tolerance:.1e}"
             )
-        if not math.isfinite(correction_size):
+        if status == newton.NON_FINITE:
             raise SimulationError(f"step {step}: non-finite residual in the body equations")
         solution = system.evaluate(velocity)
         system.check(solution, velocity, step)
