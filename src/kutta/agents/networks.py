@@ -201,14 +201,35 @@ class Critic(MultiLayerPerceptron):
         return self.forward(torch.cat([states, actions], dim=1))
 
 
+@numba.njit(cache=True)
+def _tanh_into(values: np.ndarray, out: np.ndarray) -> None:
+    for i in range(values.size):
+        out[i] = math.tanh(values[i])
+
+
+def libm_tanh(values: np.ndarray) -> np.ndarray:
+    """tanh of float64 ``values`` (any shape) by the C library's ``tanh``, element by element.
+
+    The one tanh of the attenuation: the compiled sleigh loop calls the same ``math.tanh``
+    per step, so its actions equal these bit for bit (numpy's own ``np.tanh`` runs a SIMD
+    approximation that rounds differently, and calling it back from compiled code costs
+    more than the rest of a step).
+    """
+    array = np.asarray(values, dtype=np.float64)
+    flat = np.ascontiguousarray(array).reshape(-1)
+    out = np.empty_like(flat)
+    _tanh_into(flat, out)
+    return out.reshape(array.shape)
+
+
 def attenuate(raw: np.ndarray, torque_limit: float = TORQUE_LIMIT) -> np.ndarray:
     """Torque ``tau_m tanh(a / tau_m)`` of raw actor outputs ``a`` (any shape, float64)."""
-    return torque_limit * np.tanh(np.asarray(raw, dtype=np.float64) / torque_limit)
+    return torque_limit * libm_tanh(np.asarray(raw, dtype=np.float64) / torque_limit)
 
 
 def raw_to_env_action(raw: np.ndarray, torque_limit: float = TORQUE_LIMIT) -> np.ndarray:
     """The environment's action ``tanh(a / tau_m)`` in [-1, 1] (deviations 6)."""
-    return np.tanh(np.asarray(raw, dtype=np.float64) / torque_limit)
+    return libm_tanh(np.asarray(raw, dtype=np.float64) / torque_limit)
 
 
 def torque_to_raw(torque: np.ndarray, torque_limit: float = TORQUE_LIMIT) -> np.ndarray:

@@ -13,9 +13,9 @@ The episodes of a call run in lock step, by one of two loops with the same resul
   episodes: the actor's forward pass (:func:`~kutta.agents.networks.forward_row`), the
   pre-drawn exploration, the attenuation, the actuation latency, the RK4 substeps
   (:func:`~kutta.sleigh.integrate.rk4_step`), eq. (13) and the observation in the task's
-  layout with its pre-drawn sensor noise, writing straight into the trajectories' arrays.
-  Only ``np.tanh`` of the attenuation is called back once per step (numpy's SIMD tanh
-  rounds unlike libm's, and the trajectories are to be the environment's, bit for bit);
+  layout with its pre-drawn sensor noise, writing straight into the trajectories' arrays
+  (the attenuation's tanh is the C library's, as :func:`~kutta.agents.networks.libm_tanh`,
+  so the trajectories are the environment's, bit for bit);
 * the swimmer (and any backend): :func:`env_rollout`, a Python loop stepping the spec's
   Gymnasium vector environment (one body per call for the swimmer).
 
@@ -280,7 +280,7 @@ def sleigh_rollout(
     as the environment checks them, eq. (13) rewards, theta_e wrapped to (-pi, pi],
     float32 observations in the task's layout that the actor reads back as float64, the
     heading schedule's targets, the time limit, the wrappers), with the same arithmetic:
-    the actor's :func:`forward_row`, ``np.tanh`` for the attenuation, the sleigh's
+    the actor's :func:`forward_row`, the C library's tanh for the attenuation, the sleigh's
     :func:`~kutta.sleigh.integrate.rk4_step`, the noise of
     :func:`~kutta.envs.disturbances.draw_episode` added and clipped as
     :func:`~kutta.envs.disturbances.noisy_observation` does.
@@ -571,8 +571,8 @@ def _sleigh_kernel(
             raw = replacement[t, b] if replace[t, b] else output[0] + additive[t, b]
             actions[b, t] = raw
             scaled[b] = raw / torque_limit
-        with numba.objmode():  # numpy's own tanh (its SIMD loop rounds unlike libm's)
-            np.tanh(scaled, out=action)
+        for b in range(batch):  # the C library's tanh, as networks.libm_tanh
+            action[b] = math.tanh(scaled[b])
         for b in range(batch):
             if not math.isfinite(action[b]):  # checked when given, as the latency does
                 return _NON_FINITE_ACTION, t

@@ -26,7 +26,14 @@ from typing import Any
 import numpy as np
 
 from kutta.agents.checkpoint import Checkpoint, load_checkpoint, save_checkpoint
-from kutta.agents.networks import STATE_SIZE, StateDict, flatten, layer_sizes, numpy_forward
+from kutta.agents.networks import (
+    STATE_SIZE,
+    StateDict,
+    attenuate,
+    flatten,
+    layer_sizes,
+    numpy_forward,
+)
 from kutta.agents.policy_record import PolicyRecord, environment_from_dict, policy_record
 from kutta.envs.spec import EnvironmentSpec
 from kutta.errors import ParameterError
@@ -188,7 +195,7 @@ def load_policy(directory: str | os.PathLike[str]) -> Policy:
     limit = environment.torque_limit
 
     def torque(rows: np.ndarray) -> np.ndarray:
-        return limit * np.tanh(numpy_forward(flat, rows) / limit)
+        return attenuate(numpy_forward(flat, rows), limit)
 
     record = PolicyRecord(environment.torque_limit, environment.dt, environment)
     return Policy(torque, record, str(source))
