@@ -7,7 +7,7 @@ core) under cProfile, and prints the wall time and the share of the main parts: 
 DPG updates (critic and actor fits, targets), evaluations, checkpoints and logging.
 
 Run: ``.venv/bin/python benchmarks/profile_surrogate_run.py --iterations 300 [--precision
-float32]``; with ``--no-profile`` it only measures the wall time (for the full 3000).
+float64]`` (the default is the trainer's, float32); with ``--no-profile`` it only measures the wall time (for the full 3000).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
 from kutta.agents.config import load_config
+from kutta.agents.dpg import DPGSettings
 from kutta.agents.trainer import train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +47,7 @@ PARTS = (
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=300)
-    parser.add_argument("--precision", default="float64")
+    parser.add_argument("--precision", default=DPGSettings().precision)
     parser.add_argument("--no-profile", action="store_true")
     args = parser.parse_args()
     base = load_config("surrogate-dpg")
