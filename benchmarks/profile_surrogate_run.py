@@ -7,7 +7,8 @@ core) under cProfile, and prints the wall time and the share of the main parts: 
 DPG updates (critic and actor fits, targets), evaluations, checkpoints and logging.
 
 Run: ``.venv/bin/python benchmarks/profile_surrogate_run.py --iterations 300 [--precision
-float64]`` (the default is the trainer's, float32); with ``--no-profile`` it only measures the wall time (for the full 3000).
+float64]`` (the default is the trainer's, float32); with ``--no-profile`` it only measures
+the wall time (for the full 3000).
 """
 
 from __future__ import annotations
