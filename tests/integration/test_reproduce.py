@@ -178,9 +178,11 @@ def test_the_baselines_stage_compares_every_controller(
 def test_budgets_choose_checkpoints_on_the_selection_episodes() -> None:
     full, quick = budget("full"), budget("quick")
     # about `selections` measurements over a run: every ceil(iterations / selections)
-    assert full.selection(3000).kind == "evaluation" and full.selection(3000).every == 300
+    assert full.selection(3000).kind == "evaluation"
+    assert full.selection(3000).every == 300
     assert full.selection(150).every == 15
-    assert quick.selection(8).every == 3 and quick.selection(120).every == 40
+    assert quick.selection(8).every == 3
+    assert quick.selection(120).every == 40
     paper = Budget("x", 1, 10, (0, 1, 2, 3, 4), 1, 1, 1, 1.0, selections=0)
     assert paper.selection(100).kind == "exploration"
     with pytest.raises(ParameterError, match="selections"):
