@@ -24,6 +24,7 @@ TINY = Budget(
     swimmer_updates=2,
     tracking_seconds=10.0,
     evaluation_seconds=10.0,
+    limit_cycle_seconds=30.0,
 )
 
 

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 from kutta import checks
+from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW
 from kutta.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -40,6 +41,9 @@ class Budget:
             when no stages are named (``--baselines/--no-baselines`` overrides it).
         grid_seeds: seeds of the ``baselines`` stage's evaluation grid (the first of
             the default grid's 0, 1, 2).
+        limit_cycle_seconds: length of the fig2 stage's swimmer runs from rest [s] (the
+            limit cycle: the last third, at most ``LIMIT_CYCLE_WINDOW``, of
+            ``LIMIT_CYCLE_DURATION`` by default).
         selections: times each surrogate and swimmer run measures its learner on the
             deterministic selection episodes and keeps the best as ``best``
             (``selection.kind = "evaluation"``, deviation 44); 0 keeps the paper's rule,
@@ -59,6 +63,7 @@ class Budget:
     baselines_by_default: bool = False
     grid_seeds: int = 1
     selections: int = 3
+    limit_cycle_seconds: float = LIMIT_CYCLE_DURATION
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -73,6 +78,7 @@ class Budget:
             checks.positive_int(field, getattr(self, field))
         checks.positive("tracking_seconds", self.tracking_seconds)
         checks.positive("evaluation_seconds", self.evaluation_seconds)
+        checks.positive("limit_cycle_seconds", self.limit_cycle_seconds)
         checks.positive_int("grid_seeds", self.grid_seeds)
         if isinstance(self.selections, bool) or not isinstance(self.selections, int):
             raise ParameterError(f"selections must be a whole number, got {self.selections!r}")
@@ -92,6 +98,11 @@ class Budget:
 
         seeds = tuple(range(self.grid_seeds))
         return EvaluationGrid(**{**DEFAULT_GRID.describe(), "seeds": seeds})
+
+    def limit_cycle_window(self) -> float:
+        """The analysis window [s] at the end of the fig2 runs: the last third of
+        :attr:`limit_cycle_seconds`, at most ``LIMIT_CYCLE_WINDOW``."""
+        return min(LIMIT_CYCLE_WINDOW, self.limit_cycle_seconds / 3.0)
 
     def selection(self, iterations: int) -> SelectionSettings:
         """How a run of ``iterations`` chooses its best checkpoint: measured about

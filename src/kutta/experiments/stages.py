@@ -25,7 +25,7 @@ from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
 
 def fig2(context: Context) -> dict[str, Any]:
     """Limit cycles: the sleigh (Fig. 2a, deviations 4) and the swimmer (Fig. 2b)."""
-    from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW, analyse
+    from kutta.analysis import analyse
     from kutta.experiments.forced import Forcing, forced_sleigh, sleigh_figure, swimmer_figure
     from kutta.panel import DEFAULT_PANELS
     from kutta.panel.forcing import simulate_forced
@@ -48,12 +48,13 @@ def fig2(context: Context) -> dict[str, Any]:
             figure = sleigh_figure(t[shown], states[shown], cycle, forcing.frequency, title)
             save_png(figure, directory / "fig2a.png")
     for amplitude in (1.0, 1.2):
-        run = simulate_forced(SwimmerParams(), amplitude, LIMIT_CYCLE_DURATION)
-        cycle = analyse(run.t, run.u, run.omega, LIMIT_CYCLE_WINDOW)
+        run = simulate_forced(SwimmerParams(), amplitude, context.budget.limit_cycle_seconds)
+        window = context.budget.limit_cycle_window()
+        cycle = analyse(run.t, run.u, run.omega, window)
         summary["swimmer"][f"A = {amplitude}"] = {**cycle.as_dict(), "seconds": run.wall_seconds}
         if amplitude == 1.0:
             title = f"Free swimmer (NACA 0018, {DEFAULT_PANELS} panels), tau = sin t"
-            save_png(swimmer_figure(run, LIMIT_CYCLE_WINDOW, title), directory / "fig2b.png")
+            save_png(swimmer_figure(run, window, title), directory / "fig2b.png")
     return summary
 
 
