@@ -207,7 +207,7 @@ def _check_networks(path: Path, networks: dict[str, StateDict], inputs: int) -> 
 
     expected = {"actor": Actor(inputs).numpy_state(), "critic": Critic(inputs).numpy_state()}
     for role, state in networks.items():
-        shapes = expected.get(role.removeprefix("best_"))
+        shapes = expected.get(role.removeprefix("best_").removeprefix("target_"))
         if shapes is None:
             raise ParameterError(f"{path} holds an unknown network {role!r}")
         if set(state) != set(shapes):

@@ -14,6 +14,13 @@ An update samples transitions from the buffer, then
 Both targets are computed from the networks as they were before the update's fits, by the
 compiled forward and backward passes of :mod:`kutta.agents.fitting` (not torch), in the
 update's ``precision`` (float64, or float32 as the paper's Keras).
+
+Beyond the paper (deviations 44), ``target_rate < 1`` keeps target networks ``mu'`` and
+``Q'`` (copies of the actor and critic when the DPG stage starts): eq. (15) then reads
+``r + gamma Q'(s+1, mu'(s+1))``, and after each update's fits both follow the learner by
+Polyak averaging, ``theta' <- tau theta + (1 - tau) theta'`` with ``tau = target_rate``.
+Eq. (16) keeps the learning critic. ``target_rate = 1`` (the default) is the paper's update:
+no copies are kept, the targets come from the networks themselves.
 With ``alpha = 0`` (the first iterations, while the critic catches up with a pre-trained
 actor) the actor's fit is skipped.
 """
@@ -61,6 +68,8 @@ class DPGSettings:
             within the spread of seeds: docs/rl.md) or ``"float64"``; the networks stay
             float64 modules holding the values.
         adam: the optimiser's settings, shared by actor and critic.
+        target_rate: Polyak rate tau of the target networks of eq. (15), in (0, 1]; 1 (the
+            paper): no target networks (beyond the paper: deviations 44).
     """
 
     gamma: float = 0.99
@@ -72,6 +81,7 @@ class DPGSettings:
     finite_difference_step: float = 1e-5
     precision: str = "float32"
     adam: AdamSettings = field(default_factory=AdamSettings)
+    target_rate: float = 1.0
 
     def __post_init__(self) -> None:
         gamma = checks.non_negative("dpg.gamma", self.gamma)
@@ -91,19 +101,49 @@ class DPGSettings:
             raise ParameterError(
                 f"dpg.precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}"
             )
+        rate = checks.positive("dpg.target_rate", self.target_rate)
+        if rate > 1.0:
+            raise ParameterError(
+                f"dpg.target_rate must lie in (0, 1] (1: no target networks), got {rate!r}"
+            )
+        object.__setattr__(self, "target_rate", rate)
+
+    @property
+    def uses_targets(self) -> bool:
+        """Whether the update keeps target networks (``target_rate < 1``)."""
+        return self.target_rate < 1.0
 
 
 @dataclass
 class Learner:
-    """The actor and the critic with their optimiser states."""
+    """The actor and the critic with their optimiser states, and the target networks of
+    eq. (15) when the update keeps them (else None)."""
 
     actor: FittedNetwork
     critic: FittedNetwork
+    target_actor: Actor | None = None
+    target_critic: Critic | None = None
 
     @classmethod
     def create(cls, actor: Actor, critic: Critic, adam: AdamSettings) -> Learner:
         """Wrap the two networks with fresh Adam moments."""
         return cls(FittedNetwork(actor, adam), FittedNetwork(critic, adam))
+
+    def copy_targets(self) -> None:
+        """Start the target networks as copies of the actor and the critic."""
+        actor, critic = self.actor.network, self.critic.network
+        self.target_actor, self.target_critic = Actor(actor.sizes[0]), Critic(actor.sizes[0])
+        self.target_actor.set_flat_parameters(actor.flat_parameters())
+        self.target_critic.set_flat_parameters(critic.flat_parameters())
+
+    def follow(self, rate: float) -> None:
+        """Polyak step of both target networks: ``theta' <- rate theta + (1 - rate) theta'``."""
+        pairs = ((self.target_actor, self.actor.network), (self.target_critic, self.critic.network))
+        for target, source in pairs:
+            if target is None:
+                raise ParameterError("the learner has no target networks (copy_targets first)")
+            mixed = rate * source.flat_parameters() + (1.0 - rate) * target.flat_parameters()
+            target.set_flat_parameters(mixed)
 
 
 @dataclass(frozen=True)
@@ -225,7 +265,14 @@ def update(
     critic_order = epoch_orders(rng, count, settings.epochs)
     actor_order = epoch_orders(rng, count, settings.epochs)
     precision = settings.precision
-    q_target = critic_targets(actor, critic, batch, settings.gamma, precision)
+    bootstrap_actor, bootstrap_critic = actor, critic
+    if settings.uses_targets:
+        if learner.target_actor is None or learner.target_critic is None:
+            learner.copy_targets()
+        assert learner.target_actor is not None
+        assert learner.target_critic is not None
+        bootstrap_actor, bootstrap_critic = learner.target_actor, learner.target_critic
+    q_target = critic_targets(bootstrap_actor, bootstrap_critic, batch, settings.gamma, precision)
     mu_target = actor_targets(
         actor,
         critic,
@@ -244,4 +291,6 @@ def update(
         actor_loss = fit(
             learner.actor, batch["states"], mu_target, actor_order, settings.batch_size, precision
         )
+    if settings.uses_targets:
+        learner.follow(settings.target_rate)
     return UpdateResult(critic_loss=critic_loss, actor_loss=actor_loss)

@@ -69,6 +69,7 @@ from kutta.envs.spec import EnvironmentSpec
 from kutta.envs.task import (
     OBSERVATION_FIELDS,
     SPEED_BOUND,
+    TASK_OBSERVATIONS,
     YAW_RATE_BOUND,
     action_to_torque,
     observation_bounds,
@@ -85,7 +86,7 @@ from kutta.sleigh.integrate import rk4_step
 #: Per-step info entries a trajectory keeps, each a (T + 1,) float64 array.
 KEPT_INFOS = ("u", "omega", "x", "y", "theta", "theta_error", "u_target")
 #: The observation components the compiled sleigh loop computes, in the order of their codes.
-SLEIGH_OBSERVATIONS = (*OBSERVATION_FIELDS, *SleighBackend.EXTRA_OBSERVATIONS)
+SLEIGH_OBSERVATIONS = (*OBSERVATION_FIELDS, *SleighBackend.EXTRA_OBSERVATIONS, *TASK_OBSERVATIONS)
 #: Entropy that sets an episode's disturbance stream apart from its exploration stream.
 _DISTURBANCE_STREAM = 0x6B7574746121
 
@@ -351,12 +352,7 @@ def sleigh_rollout(
         task.dt / environment.substeps,
         environment.substeps,
         task.torque_limit,
-        (
-            weights.speed_squared,
-            weights.speed_absolute,
-            weights.heading_squared,
-            weights.heading_absolute,
-        ),
+        weights.as_tuple(),
         initial,
         u_target,
         targets,
@@ -380,8 +376,11 @@ def sleigh_rollout(
         action_to_torque(raw_to_env_action(actions[:, row], limit), limit, batch)
     if status != _DONE:  # the environment's own check and message
         state = kinematics[:, :, row].T.copy()
-        sway = {"v": environment.params.constraint_distance * state[:, 1]}
-        observe(state, targets[max(row - 1, 0)], u_target, names, sway)
+        extras = {
+            "v": environment.params.constraint_distance * state[:, 1],
+            "previous_torque": torque[:, row - 1] if row > 0 else np.zeros(batch),
+        }
+        observe(state, targets[max(row - 1, 0)], u_target, names, extras)
         raise SimulationError(f"the sleigh rollout stopped at step {row} (status {status})")
     time = np.tile(np.arange(steps + 1) * task.dt, (batch, 1))
     terminated = np.zeros((batch, steps), dtype=bool)
@@ -433,19 +432,20 @@ def _write_observation(
     b: int,
     t: int,
     layout: np.ndarray,
-    state: tuple[float, float, float, float, float],
+    state: tuple[float, float, float, float, float, float],
     noise: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
 ) -> bool:
     """Row t of body b's observation in the layout (codes of :data:`SLEIGH_OBSERVATIONS`)
-    from ``state = (u, omega, theta_e, u_t, b)``, ``b`` the sleigh's constraint distance,
-    plus the noise if there is any (``noise.shape[1] > 0``), clipped to [low, high].
+    from ``state = (u, omega, theta_e, u_t, b, tau)``, ``b`` the sleigh's constraint
+    distance, ``tau`` the torque applied during the last interval (0 at reset), plus the
+    noise if there is any (``noise.shape[1] > 0``), clipped to [low, high].
 
     Returns False if the sway speed ``v = b omega`` left its envelope (as
     :func:`kutta.envs.task.observe` checks it).
     """
-    u, w, error, target, arm = state
+    u, w, error, target, arm, previous = state
     for k in range(layout.size):
         code = layout[k]
         if code == 0:
@@ -456,6 +456,8 @@ def _write_observation(
             value = error
         elif code == 3:
             value = target
+        elif code == 5:
+            value = previous
         else:
             value = arm * w
             if not abs(value) <= SPEED_BOUND:
@@ -478,7 +480,7 @@ def _sleigh_kernel(
     h: float,
     substeps: int,
     torque_limit: float,
-    reward: tuple[float, float, float, float],
+    reward: tuple[float, float, float, float, float],
     initial: np.ndarray,
     u_target: np.ndarray,
     targets: np.ndarray,
@@ -513,7 +515,7 @@ def _sleigh_kernel(
         h, substeps: RK4 step [s] and steps per control interval.
         torque_limit: ``tau_m``.
         reward: eq. (13)'s weights (speed squared, speed absolute, heading squared,
-            heading absolute).
+            heading absolute) and kutta's undershoot weight (its term only when > 0).
         initial: (B, 5) float64 states at reset.
         u_target: (B,) float64 target speeds.
         targets: (T + 1, B) float64 theta_target in force from each step on.
@@ -560,7 +562,7 @@ def _sleigh_kernel(
             observations[b, 0, 2] = np.float32(error)
             observations[b, 0, 3] = np.float32(u_target[b])
         else:
-            seen = (u, w, error, u_target[b], constraint_distance)
+            seen = (u, w, error, u_target[b], constraint_distance, 0.0)
             if not _write_observation(observations, b, 0, layout, seen, noise, low, high):
                 return _LEFT_ENVELOPE, 0
     for t in range(steps):
@@ -605,12 +607,15 @@ def _sleigh_kernel(
             error = _wrap(targets[t, b] - th)
             theta_error[b, t + 1] = error
             speed = u - u_target[b]
-            rewards[b, t] = -(
+            penalty = (
                 reward[0] * (speed * speed)
                 + reward[1] * abs(speed)
                 + reward[2] * (error * error)
                 + reward[3] * abs(error)
             )
+            if reward[4] > 0.0:  # kutta's undershoot term (tracking_reward's arithmetic)
+                penalty = penalty + reward[4] * max(-speed, 0.0)
+            rewards[b, t] = -penalty
             if targets[t + 1, b] != targets[t, b]:  # the next step's target (set_targets)
                 error = _wrap(targets[t + 1, b] - th)
             if layout is None:
@@ -619,7 +624,7 @@ def _sleigh_kernel(
                 observations[b, t + 1, 2] = np.float32(error)
                 observations[b, t + 1, 3] = np.float32(u_target[b])
             else:
-                seen = (u, w, error, u_target[b], constraint_distance)
+                seen = (u, w, error, u_target[b], constraint_distance, held)
                 if not _write_observation(observations, b, t + 1, layout, seen, noise, low, high):
                     left = True
         if left:

@@ -192,6 +192,8 @@ class _Run:
             )  # the DPG stage starts a fresh optimiser, as a new Keras compile would
         elif config.init.actor == "checkpoint":
             _load_init(config, self.learner)
+        if config.dpg.uses_targets:  # eq. (15)'s target networks start as the DPG stage does
+            self.learner.copy_targets()
 
     @property
     def checkpoint_dir(self) -> Path:
@@ -203,6 +205,10 @@ class _Run:
             "critic": self.learner.critic.network.numpy_state(),
         }
         networks.update({f"best_{role}": net for role, net in self.best.items()} if full else {})
+        targets = (self.learner.target_actor, self.learner.target_critic)
+        if full and targets[0] is not None and targets[1] is not None:
+            networks["target_actor"] = targets[0].numpy_state()
+            networks["target_critic"] = targets[1].numpy_state()
         state = {
             "stage": self.config.stage,
             "iteration": self.iteration,
@@ -224,6 +230,11 @@ class _Run:
         self.learner.critic.network.load_numpy_state(checkpoint.networks["critic"])
         self.learner.actor.adam = checkpoint.optimizers["actor"]
         self.learner.critic.adam = checkpoint.optimizers["critic"]
+        if self.learner.target_actor is not None and self.learner.target_critic is not None:
+            if "target_actor" not in checkpoint.networks:
+                raise ParameterError("the checkpoint to resume from has no target networks")
+            self.learner.target_actor.load_numpy_state(checkpoint.networks["target_actor"])
+            self.learner.target_critic.load_numpy_state(checkpoint.networks["target_critic"])
         if checkpoint.buffer is None:
             raise ParameterError("the checkpoint to resume from has no replay buffer")
         if checkpoint.buffer.state_size != self.buffer.state_size:

@@ -42,9 +42,9 @@ from kutta.errors import ParameterError
 from kutta.panel.swimmer import SwimmerParams
 from kutta.sleigh import SleighParams
 
-#: Components the scalar form of ``noise.std`` leaves exact: the target is known to the
-#: controller, not measured.
-NOISELESS = ("u_t",)
+#: Components the scalar form of ``noise.std`` leaves exact: the target and the torque last
+#: applied are known to the controller, not measured.
+NOISELESS = ("u_t", "previous_torque")
 #: Wrapper names, in the order they stack on one environment (innermost first).
 WRAPPER_NAMES = ("randomize", "latency", "noise")
 #: Damping coefficients the randomisation scales, by the body's parameter type (drawn in
@@ -60,7 +60,8 @@ class NoiseSettings:
     """Sensor noise: zero-mean Gaussian deviations added to the observation, in its units.
 
     Attributes:
-        std: one number for every measured component (all but ``u_t``: the target is the
+        std: one number for every measured component (all but ``u_t`` and
+            ``previous_torque``: the target and the last torque are the
             controller's own), a mapping from component names (``"u"``, ``"omega"``,
             ``"theta_e"``, ...) to deviations (the others exact), or one number per
             component; each >= 0.

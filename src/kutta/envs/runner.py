@@ -264,7 +264,11 @@ class TaskRunner:
 
     def _update_observation(self) -> None:
         names = self.config.observations
-        extras = self.backend.extra_observations() if names != OBSERVATION_FIELDS else None
+        extras = None
+        if names != OBSERVATION_FIELDS:
+            extras = self.backend.extra_observations()
+            if "previous_torque" in names:  # the torque of the last interval, 0 at reset
+                extras = {**extras, "previous_torque": self.torque}
         self._observation, self._theta_error = observe(
             self.backend.kinematics(), self.theta_target, self.u_target, names, extras
         )

@@ -19,8 +19,9 @@ index  name          meaning                                    bounds
 :data:`OBSERVATION_NAMES`: the four above and the extras ``v`` (sway velocity of the centre
 of mass [BL/s]; on the sleigh ``b omega``, its knife-edge constraint), ``force_x``,
 ``force_y`` (fluid force, body frame [mass BL/s^2]) and ``moment`` (fluid moment about the
-centre of mass [mass BL^2/s^2]; the swimmer only). Beyond the paper: its observation is
-the default four.
+centre of mass [mass BL^2/s^2]; the swimmer only), and, on every backend, the task's own
+``previous_torque`` (the torque applied during the last control interval, ``tau_m`` times the
+clipped action [-]; 0 at reset). Beyond the paper: its observation is the default four.
 
 The speed and yaw-rate bounds are a physical envelope far beyond what a torque of at most
 ``tau_m = 4`` reaches on either backend; a state outside them means the simulation has
@@ -52,6 +53,11 @@ FORCE_BOUND = 1e4
 OBSERVATION_FIELDS = ("u", "omega", "theta_e", "u_t")
 #: Observation components a backend may add (:meth:`Backend.extra_observations`).
 EXTRA_OBSERVATIONS = ("v", "force_x", "force_y", "moment")
+#: Observation components the task itself keeps, on every backend: the torque applied during
+#: the last control interval (0 at reset).
+TASK_OBSERVATIONS = ("previous_torque",)
+#: Bound on the previous torque in the observation (an envelope: |tau| <= tau_m).
+TORQUE_BOUND = 1e3
 #: Every observation component a task may ask for, with its (low, high) bounds.
 OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
     "u": (-SPEED_BOUND, SPEED_BOUND),
@@ -62,6 +68,7 @@ OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
     "force_x": (-FORCE_BOUND, FORCE_BOUND),
     "force_y": (-FORCE_BOUND, FORCE_BOUND),
     "moment": (-FORCE_BOUND, FORCE_BOUND),
+    "previous_torque": (-TORQUE_BOUND, TORQUE_BOUND),
 }
 OBSERVATION_NAMES = tuple(OBSERVATION_BOUNDS)
 #: The unit of each observation component ("mass" is the body's mass unit).
@@ -74,6 +81,7 @@ OBSERVATION_UNITS: dict[str, str] = {
     "force_x": "mass BL/s^2",
     "force_y": "mass BL/s^2",
     "moment": "mass BL^2/s^2",
+    "previous_torque": "-",
 }
 
 OBSERVATION_LOW = np.array([-SPEED_BOUND, -YAW_RATE_BOUND, -math.pi, 0.0], dtype=np.float32)
@@ -82,22 +90,48 @@ OBSERVATION_HIGH = np.array(
 )
 
 
+#: Names of the reward's weights (:class:`RewardWeights`), in the order of its fields.
+REWARD_WEIGHTS = (
+    "speed_squared",
+    "speed_absolute",
+    "heading_squared",
+    "heading_absolute",
+    "speed_undershoot",
+)
+
+
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward, paper eq. (13).
+    """Weights of the reward, paper eq. (13), and kutta's undershoot term.
 
-    r = -w_us (u - u_t)^2 - w_ua |u - u_t| - w_hs theta_e^2 - w_ha |theta_e|.
+    r = -w_us (u - u_t)^2 - w_ua |u - u_t| - w_hs theta_e^2 - w_ha |theta_e|
+    - w_uu max(u_t - u, 0).
+
+    The last term (``speed_undershoot``, beyond the paper: deviations 44) charges a speed
+    below the target once more, so that the trade of eq. (13) between speed and heading
+    no longer settles below u_t; its default 0 leaves the paper's reward, bit for bit.
     """
 
     speed_squared: float = 1.0
     speed_absolute: float = 0.2
     heading_squared: float = 0.5
     heading_absolute: float = 0.1
+    speed_undershoot: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute"):
+        for name in REWARD_WEIGHTS:
             value = checks.non_negative(f"reward.{name}", getattr(self, name))
             object.__setattr__(self, name, value)
+
+    def as_tuple(self) -> tuple[float, float, float, float, float]:
+        """The weights in the order of :data:`REWARD_WEIGHTS` (the compiled loops' layout)."""
+        return (
+            self.speed_squared,
+            self.speed_absolute,
+            self.heading_squared,
+            self.heading_absolute,
+            self.speed_undershoot,
+        )
 
     @classmethod
     def resolve(cls, value: object) -> RewardWeights:
@@ -105,8 +139,7 @@ class RewardWeights:
         if isinstance(value, RewardWeights):
             return value
         if isinstance(value, Mapping):
-            known = ("speed_squared", "speed_absolute", "heading_squared", "heading_absolute")
-            checks.known_keys("reward weight(s)", value, known)
+            checks.known_keys("reward weight(s)", value, REWARD_WEIGHTS)
             return cls(**value)
         raise ParameterError(
             f"reward must be a RewardWeights or a mapping of its weights, got {value!r}"
@@ -126,7 +159,7 @@ class TaskConfig:
             options give none; the curriculum widens it (a point (1, 1) at first).
         reward: weights of eq. (13): a :class:`RewardWeights` or a mapping of its fields
             (``speed_squared``, ``speed_absolute``, ``heading_squared``,
-            ``heading_absolute``; each >= 0).
+            ``heading_absolute``, and kutta's ``speed_undershoot``; each >= 0).
         observations: names of the observation's components, in order, from
             :data:`OBSERVATION_NAMES`; the paper's four by default.
     """
@@ -231,15 +264,23 @@ def tracking_reward(
     theta_error: np.ndarray | float,
     weights: RewardWeights,
 ) -> np.ndarray:
-    """Reward of paper eq. (13), elementwise over arrays of any common shape."""
+    """Reward of paper eq. (13), elementwise over arrays of any common shape.
+
+    With ``weights.speed_undershoot > 0`` it adds ``-w_uu max(u_t - u, 0)``; at 0 (the
+    paper's reward) the term is not computed at all, so eq. (13) is what it always was.
+    """
     speed_error = np.asarray(u, dtype=np.float64) - u_target
     heading = np.asarray(theta_error, dtype=np.float64)
-    return -(
+    penalty = (
         weights.speed_squared * speed_error**2
         + weights.speed_absolute * np.abs(speed_error)
         + weights.heading_squared * heading**2
         + weights.heading_absolute * np.abs(heading)
     )
+    if weights.speed_undershoot > 0.0:
+        penalty = penalty + weights.speed_undershoot * np.maximum(-speed_error, 0.0)
+    reward: np.ndarray = -penalty
+    return reward
 
 
 def envelope_message(u: float, omega: float) -> str:
@@ -274,7 +315,8 @@ def observe(
         theta_target: (B,) float64 target heading [rad].
         u_target: (B,) float64 target speed [BL/s].
         names: the observation's components (:data:`OBSERVATION_NAMES`).
-        extras: (B,) arrays of the components of :data:`EXTRA_OBSERVATIONS` in ``names``.
+        extras: (B,) arrays of the components of :data:`EXTRA_OBSERVATIONS` and
+            :data:`TASK_OBSERVATIONS` in ``names``.
 
     Returns:
         ``(observation, theta_error)``: (B, len(names)) float32 and (B,) float64.

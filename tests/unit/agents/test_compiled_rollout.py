@@ -5,7 +5,8 @@ kernel; :func:`~kutta.agents.rollout.env_rollout` steps ``SwimmingVectorEnv`` fr
 as users do. Every array of every trajectory must agree exactly (``np.array_equal``, same
 dtypes and shapes), over both surrogate presets, every exploration kind, heading
 schedules, initial states and targets, observation layouts with the extra v and every
-wrapper (noise, latency, randomised bodies), and so must the errors.
+wrapper (noise, latency, randomised bodies), the previous torque and the undershoot term
+of the reward, and so must the errors.
 """
 
 from __future__ import annotations
@@ -42,8 +43,14 @@ EXPLORATIONS = (
     ExplorationSettings(epsilon=0.6, deviation=5.0),
 )
 SCHEDULE = HeadingSchedule((0.0, 4.0, 11.0), (0.0, 0.7, -0.4), (0.0, 0.05, -0.1))
-#: Observation layouts: the paper's four and v, a reordered subset, and the paper's own.
-LAYOUTS = (("u", "omega", "theta_e", "u_t", "v"), ("v", "theta_e", "u"), OBSERVATION_FIELDS)
+#: Observation layouts: the paper's four and v, a reordered subset, the previous torque
+#: among them, and the paper's own.
+LAYOUTS = (
+    ("u", "omega", "theta_e", "u_t", "v"),
+    ("v", "theta_e", "u"),
+    ("previous_torque", "u", "omega", "theta_e", "u_t", "v"),
+    OBSERVATION_FIELDS,
+)
 #: The wrappers, alone and together.
 WRAPPERS = {
     "noise": {"noise": {"std": {"u": 0.05, "theta_e": 0.3}}},
@@ -103,7 +110,7 @@ def test_compiled_loop_matches_the_vector_env(preset: str, seed: int) -> None:
     )
 
 
-@pytest.mark.parametrize("layout", LAYOUTS, ids=["five", "three", "paper"])
+@pytest.mark.parametrize("layout", LAYOUTS, ids=["five", "three", "torque", "paper"])
 @pytest.mark.parametrize("wrappers", list(WRAPPERS))
 def test_compiled_loop_matches_the_vector_env_with_extras_and_wrappers(
     layout: tuple[str, ...], wrappers: str
@@ -208,3 +215,22 @@ def test_a_bad_target_speed_is_refused() -> None:
 def test_the_swimmer_is_not_taken() -> None:
     with pytest.raises(ParameterError, match="sleigh"):
         sleigh_rollout(_actor(0), EnvironmentSpec.swimmer(), [EpisodeSpec(0, 1.0)])
+
+
+def test_compiled_loop_matches_the_vector_env_with_the_undershoot_reward() -> None:
+    rng = np.random.default_rng(11)
+    reward = {"speed_undershoot": 1.5, "heading_absolute": 0.4}
+    environment = EnvironmentSpec.sleigh("low-speed", episode_seconds=SECONDS, reward=reward)
+    actor = _actor(5, scale=2.0)
+    episodes = _episodes(rng, 4)
+    expected = env_rollout(actor, environment, episodes)
+    assert_identical(expected, sleigh_rollout(actor, environment, episodes))
+    paper = sleigh_rollout(
+        actor, EnvironmentSpec.sleigh("low-speed", episode_seconds=SECONDS), episodes
+    )
+    for with_term, without in zip(expected, paper, strict=True):  # same states, other reward
+        assert np.array_equal(with_term.infos["u"], without.infos["u"])
+        u, u_t = with_term.infos["u"][1:], with_term.infos["u_target"][1:]
+        error = with_term.infos["theta_error"][1:]
+        extra = -1.5 * np.maximum(u_t - u, 0.0) - 0.3 * np.abs(error)
+        np.testing.assert_allclose(with_term.rewards - without.rewards, extra, atol=1e-12)
