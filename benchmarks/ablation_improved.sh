@@ -11,16 +11,19 @@ settings() {
         paper) ;;
         undershoot) echo "environment.reward.speed_undershoot=1.0" ;;
         heading) echo "environment.reward.heading_squared=1.5 environment.reward.heading_absolute=0.3" ;;
-        undershoot-heading)
-            echo "environment.reward.speed_undershoot=2.0"
-            echo "environment.reward.heading_squared=1.0 environment.reward.heading_absolute=0.2" ;;
         previous-torque) echo 'environment.observations=["u","omega","theta_e","u_t","previous_torque"]' ;;
         target) echo "dpg.target_rate=0.05" ;;
         heading-curriculum)
             echo "heading_curriculum.kind=mixed heading_curriculum.starts=[0,50,100,150,250]"
             echo "heading_curriculum.max_steps=[0.0,0.2,0.5,1.0,1.6]"
             echo "heading_curriculum.max_rates=[0.0,0.01,0.03,0.06,0.1]" ;;
-        improved) echo "CONFIG configs/quick-improved-surrogate-dpg.toml" ;;
+        undershoot-target) echo "environment.reward.speed_undershoot=1.0 dpg.target_rate=0.05" ;;
+        improved)  # undershoot 2 and twice the paper's heading weights
+            echo "CONFIG configs/quick-improved-surrogate-dpg.toml" ;;
+        undershoot-2) echo "environment.reward.speed_undershoot=2.0" ;;
+        all)  # every option: the improved config, the target networks, the previous torque
+            echo "CONFIG configs/quick-improved-surrogate-dpg.toml dpg.target_rate=0.05"
+            echo 'environment.observations=["u","omega","theta_e","u_t","previous_torque"]' ;;
         *) echo "unknown variant $1" >&2; exit 2 ;;
     esac
 }

@@ -6,7 +6,8 @@ Each controller named ``.../<variant>-s<seed>/checkpoints/<which>`` is a seed of
 any other controller (the gait) is a row of its own. Per variant, the mean over its seeds of
 the reward per step of eq. (13) with the paper's weights (the grid's) at each constant-heading
 target, over the four heading steps and over the whole grid ([lowest, highest] seed), the
-signed and absolute relative steady-speed error and the mean |theta_e| at constant heading.
+signed and absolute relative steady-speed error (mean over the targets, and the worst
+target's absolute error) and the mean |theta_e| at constant heading.
 Prints a Markdown table.
 """
 
@@ -37,7 +38,9 @@ def summarise(rows: list[dict[str, str]]) -> dict[str, dict[str, list[float]]]:
     for controller, cases in by_controller.items():
         match = NAME.search(controller)
         variant = (
-            f"{match['variant']} ({match['which']})" if match else Path(controller).parent.name
+            f"{match['variant']} ({match['which']})"
+            if match
+            else f"tuned gait ({Path(controller).parent.name})"
         )
         column = table[variant]
         for case in CONSTANT:
@@ -53,6 +56,8 @@ def summarise(rows: list[dict[str, str]]) -> dict[str, dict[str, list[float]]]:
         column["abs_speed"].append(
             float(np.mean([_number(cases[c]["abs_relative_speed_error"]) for c in CONSTANT]))
         )
+        for case in CONSTANT:
+            column[f"abs_speed {case}"].append(_number(cases[case]["abs_relative_speed_error"]))
         column["heading"].append(
             float(np.mean([_number(cases[c]["heading_error"]) for c in CONSTANT]))
         )
@@ -63,7 +68,8 @@ def markdown(table: dict[str, dict[str, list[float]]]) -> str:
     header = (
         "| variant | seeds | "
         + " | ".join(f"r/step {c}" for c in CONSTANT)
-        + " | r/step steps | r/step all [range] | speed err | abs speed err | mean abs theta_e |"
+        + " | r/step steps | r/step all [range] | speed err | abs speed err | worst abs speed err"
+        + " | mean abs theta_e |"
     )
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
     for variant, column in table.items():
@@ -72,6 +78,8 @@ def markdown(table: dict[str, dict[str, list[float]]]) -> str:
         cells.append(f"{np.mean(every):.3f} [{min(every):.3f}, {max(every):.3f}]")
         cells.append(f"{100 * np.mean(column['speed']):+.1f} %")
         cells.append(f"{100 * np.mean(column['abs_speed']):.1f} %")
+        worst = max(float(np.mean(column[f"abs_speed {case}"])) for case in CONSTANT)
+        cells.append(f"{100 * worst:.1f} %")
         cells.append(f"{np.mean(column['heading']):.3f}")
         lines.append(f"| {variant} | {len(every)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -214,13 +214,11 @@ def test_a_run_with_every_option_resumes_to_the_uninterrupted_run(
 def test_an_improved_config_is_its_paper_config_with_the_options(name: str, paper: str) -> None:
     improved = load_config("surrogate-dpg", CONFIGS / name)
     baseline = load_config("surrogate-dpg", CONFIGS / paper)
-    assert improved.environment.spec().task.reward.speed_undershoot > 0.0
-    assert improved.dpg.uses_targets
+    reward = improved.environment.spec().task.reward
+    assert reward.speed_undershoot > 0.0
+    assert reward.heading_squared > RewardWeights().heading_squared
     assert baseline.environment.reward == {}
-    assert not baseline.dpg.uses_targets
     undone = dataclasses.replace(
-        improved,
-        environment=dataclasses.replace(improved.environment, reward={}),
-        dpg=dataclasses.replace(improved.dpg, target_rate=1.0),
+        improved, environment=dataclasses.replace(improved.environment, reward={})
     )
-    assert undone == baseline
+    assert undone == baseline  # nothing else differs from the paper's algorithm
