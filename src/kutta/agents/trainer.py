@@ -30,6 +30,7 @@ it pre-trains, ``pretrain.json``.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import time
 from dataclasses import dataclass
@@ -64,6 +65,8 @@ from kutta.agents.networks import STATE_SIZE, Actor, Critic, state_size
 from kutta.agents.policy_record import policy_record
 from kutta.agents.pretrain import PretrainResult, pretrain
 from kutta.agents.rollout import EpisodeSpec, HeadingSchedule, Trajectory, rollout_episodes
+from kutta.envs.spec import EnvironmentSpec
+from kutta.envs.task import RewardWeights
 from kutta.errors import ParameterError
 from kutta.fileio import append_text, read_json_object, write_json, write_text
 from kutta.parallel.executors import Executor
@@ -358,13 +361,22 @@ def _iteration(run: _Run) -> dict[str, Any]:
             "critic": run.learner.critic.network.numpy_state(),
         }
         episodes = selection_episodes(config.selection, seconds)
-        done = rollout_episodes(learned["actor"], run.environment, episodes, run.executor)
+        done = rollout_episodes(
+            learned["actor"], paper_reward(run.environment), episodes, run.executor
+        )
         score = float(np.mean([t.rewards.mean() for t in done]))
         row[SELECTION_COLUMN] = score
         if score > run.best_reward:
             run.best_reward, run.best_iteration = score, it
             run.best = learned
     return row
+
+
+def paper_reward(environment: EnvironmentSpec) -> EnvironmentSpec:
+    """``environment`` with eq. (13)'s own weights, whatever reward the run trains on: the
+    selection episodes score every configuration alike."""
+    task = dataclasses.replace(environment.task, reward=RewardWeights())
+    return dataclasses.replace(environment, task=task)
 
 
 def selection_episodes(settings: SelectionSettings, seconds: float) -> list[EpisodeSpec]:

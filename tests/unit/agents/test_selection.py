@@ -13,6 +13,7 @@ from kutta.agents import trainer
 from kutta.agents.checkpoint import load_checkpoint
 from kutta.agents.config import SELECTION_SEED, SelectionSettings, check_resolved, load_config
 from kutta.agents.rollout import rollout_episodes
+from kutta.envs.task import RewardWeights
 from kutta.errors import ParameterError
 
 #: A run small enough for a unit test (as test_trainer's), chosen on selection episodes.
@@ -84,3 +85,20 @@ def test_the_best_checkpoint_is_the_highest_selection_score(tmp_path: Path) -> N
     episodes = trainer.selection_episodes(config.selection, config.environment.episode_seconds)
     done = rollout_episodes(best.networks["actor"], config.environment.spec(), episodes)
     assert float(np.mean([t.rewards.mean() for t in done])) == scores[best_iteration]
+
+
+def test_selection_scores_the_paper_reward_whatever_the_training_reward(tmp_path: Path) -> None:
+    config = load_config(
+        "surrogate-dpg", None, [*TINY, "iterations=2", "environment.reward.speed_undershoot=2.0"]
+    )
+    result = trainer.train(config, tmp_path / "run")
+    best = load_checkpoint(tmp_path / "run" / "checkpoints" / "best")
+    episodes = trainer.selection_episodes(config.selection, config.environment.episode_seconds)
+    spec = config.environment.spec()
+    paper = trainer.paper_reward(spec)
+    assert paper.task.reward == RewardWeights()
+    assert spec.task.reward.speed_undershoot == 2.0
+    scored = rollout_episodes(best.networks["actor"], paper, episodes)
+    assert float(np.mean([t.rewards.mean() for t in scored])) == result.best_reward
+    trained = rollout_episodes(best.networks["actor"], spec, episodes)
+    assert float(np.mean([t.rewards.mean() for t in trained])) < result.best_reward
