@@ -28,6 +28,26 @@ FD_STEP = 1e-7
 FRESH_JACOBIAN = 8
 #: Outcomes of :func:`solve_body`.
 CONVERGED, NOT_CONVERGED, NON_FINITE = 0, 1, 2
+#: What :meth:`kutta.panel.solver.StepSystem.kernel_arguments` returns: the step's arrays of
+#: :func:`kutta.panel.pressure.evaluate_step` after the velocity, in its order.
+SystemArguments = tuple[
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    float,
+    np.ndarray,
+    np.ndarray,
+    float,
+    np.ndarray,
+    np.ndarray,
+    int,
+]
+#: The body's side: mass and damping diagonals (3,), m, tau, BDF2 rate, BDF2 history (3,).
+BodyArguments = tuple[np.ndarray, np.ndarray, float, float, float, np.ndarray]
 
 
 @numba.njit(cache=True)
@@ -51,23 +71,8 @@ def _solve3(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 @numba.njit(cache=True)
 def _residual(
     velocity: np.ndarray,
-    system: tuple[
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        float,
-        np.ndarray,
-        np.ndarray,
-        float,
-        np.ndarray,
-        np.ndarray,
-        int,
-    ],
-    body: tuple[np.ndarray, np.ndarray, float, float, float, np.ndarray],
+    system: SystemArguments,
+    body: BodyArguments,
 ) -> np.ndarray:
     """(3,) residual of the body's equations at ``velocity``."""
     basis, flow0, flow1, potential_basis, potential0, potential1, history, rate = system[:8]
@@ -104,23 +109,8 @@ def _residual(
 
 @numba.njit(cache=True)
 def solve_body(
-    system: tuple[
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        np.ndarray,
-        float,
-        np.ndarray,
-        np.ndarray,
-        float,
-        np.ndarray,
-        np.ndarray,
-        int,
-    ],
-    body: tuple[np.ndarray, np.ndarray, float, float, float, np.ndarray],
+    system: SystemArguments,
+    body: BodyArguments,
     guess: np.ndarray,
     jacobian: np.ndarray,
     have_jacobian: bool,
