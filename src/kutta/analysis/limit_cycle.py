@@ -52,6 +52,13 @@ class LimitCycle:
         return summary
 
 
+def _check_window(t: np.ndarray, window: float) -> None:
+    """Refuse an analysis window that is not in (0, the trajectory's span]."""
+    span = t[-1] - t[0]
+    if not 0.0 < window <= span + 1e-9:
+        raise ParameterError(f"window must be in (0, {span}], got {window!r}")
+
+
 def settling(t: np.ndarray, u: np.ndarray, window: float) -> float:
     """Relative change of the mean of u from the first to the second half of the last
     ``window`` of a trajectory (t, u: (T,) evenly spaced samples): near 0 on a limit cycle.
@@ -61,8 +68,7 @@ def settling(t: np.ndarray, u: np.ndarray, window: float) -> float:
     -0.0193
     """
     t, u = np.asarray(t, dtype=np.float64), np.asarray(u, dtype=np.float64)
-    if not 0.0 < window <= t[-1] - t[0] + 1e-9:
-        raise ParameterError(f"window must be in (0, {t[-1] - t[0]}], got {window!r}")
+    _check_window(t, window)
     middle = t[-1] - 0.5 * window
     first = (t >= t[-1] - window - 1e-9) & (t <= middle + 1e-9)
     second = t >= middle - 1e-9
@@ -94,9 +100,7 @@ def analyse(t: np.ndarray, u: np.ndarray, omega: np.ndarray, window: float) -> L
             f"t, u and omega must be 1-D arrays of one length, got {t.shape}, {u.shape}, "
             f"{omega.shape}"
         )
-    span = t[-1] - t[0]
-    if not 0.0 < window <= span + 1e-9:
-        raise ParameterError(f"window must be in (0, {span}], got {window!r}")
+    _check_window(t, window)
     keep = t >= t[-1] - window - 1e-9
     tw, uw, ww = t[keep], u[keep], omega[keep]
     mean_u = _time_mean(tw, uw)
