@@ -44,7 +44,7 @@ from kutta.agents.fitting import (
     fit,
     input_gradient,
 )
-from kutta.agents.networks import Actor, Critic, MultiLayerPerceptron
+from kutta.agents.networks import Actor, Critic, MultiLayerPerceptron, StateDict
 from kutta.errors import ParameterError
 
 #: Ways of computing dQ/da in eq. (16).
@@ -128,6 +128,13 @@ class Learner:
     def create(cls, actor: Actor, critic: Critic, adam: AdamSettings) -> Learner:
         """Wrap the two networks with fresh Adam moments."""
         return cls(FittedNetwork(actor, adam), FittedNetwork(critic, adam))
+
+    def states(self) -> dict[str, StateDict]:
+        """Copies of the actor's and the critic's weights by role (``actor``, ``critic``)."""
+        return {
+            "actor": self.actor.network.numpy_state(),
+            "critic": self.critic.network.numpy_state(),
+        }
 
     def copy_targets(self) -> None:
         """Start the target networks as copies of the actor and the critic."""

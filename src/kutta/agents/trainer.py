@@ -210,10 +210,7 @@ class _Run:
         return self.run_dir / "checkpoints"
 
     def to_checkpoint(self, full: bool = True) -> Checkpoint:
-        networks = {
-            "actor": self.learner.actor.network.numpy_state(),
-            "critic": self.learner.critic.network.numpy_state(),
-        }
+        networks = self.learner.states()
         networks.update({f"best_{role}": net for role, net in self.best.items()} if full else {})
         targets = (self.learner.target_actor, self.learner.target_critic)
         if full and targets[0] is not None and targets[1] is not None:
@@ -317,10 +314,7 @@ def _iteration(run: _Run) -> dict[str, Any]:
         )
         for s, u in zip(seeds, u_targets, strict=True)
     ]
-    acting = {
-        "actor": run.learner.actor.network.numpy_state(),
-        "critic": run.learner.critic.network.numpy_state(),
-    }  # the policy of this epoch
+    acting = run.learner.states()  # the policy of this epoch
     trajectories = rollout_episodes(acting["actor"], run.environment, specs, run.executor)
     add_to_buffer(run.buffer, trajectories)
     results = [
@@ -356,10 +350,7 @@ def _iteration(run: _Run) -> dict[str, Any]:
             run.best_reward, run.best_iteration = row["episode_reward"], it
             run.best = acting
     elif it % config.selection.every == 0 or it == config.iterations - 1:
-        learned = {
-            "actor": run.learner.actor.network.numpy_state(),
-            "critic": run.learner.critic.network.numpy_state(),
-        }
+        learned = run.learner.states()
         episodes = selection_episodes(config.selection, seconds)
         done = rollout_episodes(
             learned["actor"], paper_reward(run.environment), episodes, run.executor
