@@ -188,3 +188,13 @@ def test_budgets_choose_checkpoints_on_the_selection_episodes() -> None:
     assert paper.selection(100).kind == "exploration"
     with pytest.raises(ParameterError, match="selections"):
         Budget("x", 1, 10, (0, 1, 2, 3, 4), 1, 1, 1, 1.0, selections=-1)
+
+
+def test_the_fig2_swimmer_runs_end_on_the_limit_cycle_window() -> None:
+    from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW
+
+    assert budget("quick").limit_cycle_seconds == LIMIT_CYCLE_DURATION
+    assert budget("quick").limit_cycle_window() == LIMIT_CYCLE_WINDOW
+    assert TINY.limit_cycle_window() == pytest.approx(10.0)
+    with pytest.raises(ParameterError, match="limit_cycle_seconds"):
+        Budget("x", 1, 10, (0, 1, 2, 3, 4), 1, 1, 1, 1.0, limit_cycle_seconds=0.0)
