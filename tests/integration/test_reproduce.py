@@ -50,7 +50,7 @@ def test_every_stage_runs_the_report_fills_and_a_rerun_reuses_them(tmp_path: Pat
     out = tmp_path / "repro"
     messages: list[str] = []
     report = reproduce(out, TINY, log=messages.append)
-    assert default_stages(TINY) == tuple(s for s in STAGES if s != "baselines")
+    assert default_stages(TINY) == tuple(s for s in STAGES if s not in ("improved", "baselines"))
     for stage in default_stages(TINY):
         marker = json.loads((out / stage / "stage.json").read_text())
         assert marker["budget"] == "tiny"
@@ -121,6 +121,58 @@ def test_the_baselines_stage_is_on_by_default_with_the_full_budget_only() -> Non
     result = CliRunner().invoke(app, ["reproduce", "--stage", "fig2", "--no-baselines"])
     assert result.exit_code != 0
     assert "not with --stage" in result.output
+
+
+def test_the_improved_stage_is_on_by_default_with_the_full_budget_only() -> None:
+    assert "improved" in default_stages(budget("full"))
+    assert "improved" not in default_stages(budget("quick"))
+    assert "improved" in default_stages(budget("quick"), improved=True)
+    assert "improved" not in default_stages(budget("full"), improved=False)
+    both = default_stages(budget("full"))
+    assert both.index("fig9") < both.index("improved") < both.index("baselines")
+    result = CliRunner().invoke(app, ["reproduce", "--stage", "fig2", "--improved"])
+    assert result.exit_code != 0
+    assert "not with --stage" in result.output
+
+
+@pytest.mark.slow
+def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one_grid(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A tiny improved stage: its surrogate and transfer runs, then one grid with the
+    pipeline's fine-tuned policy; the pipeline's total time leaves the stage out."""
+    from kutta.agents.config import load_config
+    from kutta.experiments import budgets
+    from kutta.experiments.controller_grid import EvaluationGrid
+    from kutta.experiments.stages import IMPROVED_REWARD
+
+    tiny_grid = EvaluationGrid(
+        speeds=(1.0,), heading_steps=(), seeds=(0,), episode_seconds=20.0, transient=10.0
+    )
+    monkeypatch.setattr(budgets.Budget, "grid", lambda self: tiny_grid)
+    out = tmp_path / "repro"
+    stages = ("fig3", "surrogate", "swimmer", "improved")
+    reproduce(out, TINY, log=lambda _: None, stages=stages)
+    summary = json.loads((out / "improved" / "stage.json").read_text())["summary"]
+    assert set(summary["runs"]) == {"improved-low-s0", "improved-transfer-low-s0"}
+    assert set(summary["grid"]["controllers"]) == {
+        "improved-low-s0",
+        "improved-transfer-low-s0",
+        "transfer-low-s0",
+    }
+    for name, stage in (
+        ("improved-low-s0", "surrogate-dpg"),
+        ("improved-transfer-low-s0", "transfer"),
+    ):
+        config = load_config(stage, out / "improved" / name / "config.toml")
+        assert dict(config.environment.reward) == IMPROVED_REWARD
+    tuned = load_config("transfer", out / "improved" / "improved-transfer-low-s0" / "config.toml")
+    assert tuned.init.checkpoint == str(
+        out / "improved" / "improved-low-s0" / "checkpoints" / "best"
+    )
+    text = (out / "report.md").read_text()
+    assert "kutta's improved controller on the swimmer's grid" in text
+    assert "| the paper's pipeline (fig3, surrogate, swimmer) |" in text
 
 
 @pytest.mark.slow

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -18,6 +18,9 @@ from kutta.cli.app import (
     reports_errors,
 )
 from kutta.errors import ParameterError
+
+if TYPE_CHECKING:
+    from kutta.experiments.budgets import Budget
 
 
 @app.command(short_help="Run the whole pipeline, resumable, and write its report.md.")
@@ -45,6 +48,15 @@ def reproduce(
             "beyond the paper). Default: on with --full, off with --quick.",
         ),
     ] = None,
+    improved: Annotated[
+        bool | None,
+        typer.Option(
+            "--improved/--no-improved",
+            help="Run the improved stage (kutta's improved controller, trained as the "
+            "pipeline with the reward of deviations 45; beyond the paper). Default: on with "
+            "--full, off with --quick.",
+        ),
+    ] = None,
     executor: ExecutorOption = "auto",
     workers: WorkersOption = None,
     address: AddressOption = None,
@@ -56,21 +68,32 @@ def reproduce(
     it stopped. Independent runs of a stage share the executor's workers.
     """
     from kutta.experiments.budgets import budget
-    from kutta.experiments.reproduce import STAGES, default_stages
     from kutta.experiments.reproduce import reproduce as run_pipeline
 
     if quick and full:
         raise ParameterError("choose one of --quick and --full, not both")
-    if stage and baselines is not None:
-        raise ParameterError(
-            "--baselines/--no-baselines choose the default stages: not with --stage"
-        )
     chosen = budget("full" if full else "quick")
-    stages = tuple(stage) if stage else default_stages(chosen, baselines)
-    unknown = [name for name in stages if name not in STAGES]
-    if unknown:
-        raise ParameterError(f"unknown stage(s) {unknown}; allowed: {', '.join(STAGES)}")
+    stages = _stages(chosen, stage, baselines, improved)
     checks.output_directory("--out", out)
     with open_executor(executor, workers, address) as runner:
         report = run_pipeline(out, chosen, runner, log=typer.echo, stages=stages, progress=progress)
     print_json({"report": str(report), "budget": chosen.name, "stages": list(stages)})
+
+
+def _stages(
+    chosen: Budget, named: list[str] | None, baselines: bool | None, improved: bool | None
+) -> tuple[str, ...]:
+    """The stages to run: those ``named`` (checked), or the budget's defaults with the
+    ``--baselines`` / ``--improved`` choices."""
+    from kutta.experiments.reproduce import STAGES, default_stages
+
+    if named and (baselines is not None or improved is not None):
+        raise ParameterError(
+            "--baselines/--no-baselines and --improved/--no-improved choose the default "
+            "stages: not with --stage"
+        )
+    stages = tuple(named) if named else default_stages(chosen, baselines, improved)
+    unknown = [name for name in stages if name not in STAGES]
+    if unknown:
+        raise ParameterError(f"unknown stage(s) {unknown}; allowed: {', '.join(STAGES)}")
+    return stages

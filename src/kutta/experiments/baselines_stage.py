@@ -5,8 +5,9 @@ stage it searches the tuned sine gait (:mod:`kutta.experiments.gait`) and trains
 stable-baselines3 TD3 and SAC (:mod:`kutta.baselines`) for each seed, each then fine-tuned
 on the swimmer; then every controller -- the paper pipeline's surrogate policy (the transfer
 without fine-tuning) and its fine-tuned policy, the direct-RL policy, the gait, and each SB3
-learner before and after fine-tuning, and the fine-tuned policy chosen among its run's
-checkpoints on the selection grid instead of by one exploratory episode -- runs on one
+learner before and after fine-tuning, the fine-tuned policy chosen among its run's
+checkpoints on the selection grid instead of by one exploratory episode, and kutta's
+improved controller when the ``improved`` stage has run -- runs on one
 evaluation grid on the swimmer
 (:mod:`kutta.experiments.controller_grid`), and the summary says per target who wins.
 
@@ -80,6 +81,18 @@ def _pipeline_policies(context: Context) -> dict[str, Path]:
             checkpoint = runs.best_checkpoint(run)
             if checkpoint.exists():
                 found[name] = checkpoint
+    found.update(_improved_policies(context))
+    return found
+
+
+def _improved_policies(context: Context) -> dict[str, Path]:
+    """The improved stage's policies (its surrogate and fine-tuned runs), that exist."""
+    folder = context.out / runs.IMPROVED_STAGE
+    found: dict[str, Path] = {}
+    for run in sorted(folder.glob("improved-*-s*")):
+        checkpoint = runs.best_checkpoint(run)
+        if checkpoint.exists():
+            found[run.name] = checkpoint
     return found
 
 

@@ -48,6 +48,9 @@ class Budget:
             deterministic selection episodes and keeps the best as ``best``
             (``selection.kind = "evaluation"``, deviation 44); 0 keeps the paper's rule,
             the best epoch reward.
+        improved_by_default: whether ``kutta reproduce`` runs the ``improved`` stage (kutta's
+            improved controller, beyond the paper) when no stages are named
+            (``--improved/--no-improved`` overrides it).
     """
 
     name: str
@@ -64,6 +67,7 @@ class Budget:
     grid_seeds: int = 1
     selections: int = 3
     limit_cycle_seconds: float = LIMIT_CYCLE_DURATION
+    improved_by_default: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -135,6 +139,7 @@ FULL = Budget(
     baselines_by_default=True,
     grid_seeds=3,
     selections=10,
+    improved_by_default=True,
 )
 QUICK = Budget("quick", 1, 120, (0, 20, 40, 60, 100), 5, 8, 25, 150.0)
 

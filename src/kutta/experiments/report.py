@@ -97,6 +97,10 @@ def _learning_rows(summary: dict[str, Any]) -> list[tuple[str, str]]:
     return rows
 
 
+#: The stages beyond the paper, whose wall times the pipeline's total leaves out.
+BEYOND_THE_PAPER = ("improved", "baselines")
+
+
 def write_report(context: Context, stages: Sequence[str]) -> Path:
     """Write ``OUT/report.md`` from the finished stages' summaries; return its path."""
     out, budget = context.out, context.budget
@@ -138,6 +142,12 @@ def write_report(context: Context, stages: Sequence[str]) -> Path:
     lines += ["", "## Costs", "", "| what | paper | kutta |", "|---|---|---|"]
     for stage, record in found.items():
         lines.append(f"| stage {stage} | - | {record['seconds']:.0f} s |")
+    paper_stages = [s for s in found if s not in BEYOND_THE_PAPER]
+    pipeline = sum(found[s]["seconds"] for s in paper_stages)
+    lines.append(
+        f"| the paper's pipeline ({', '.join(paper_stages)}) | - | "
+        f"{pipeline:.0f} s ({pipeline / 60:.1f} min) |"
+    )
     measured = _run_costs(out, found)
     for key, value in PAPER_COSTS.items():
         lines.append(f"| {key} | {value} | {measured.get(key, 'see benchmarks/RESULTS.md')} |")
@@ -254,6 +264,8 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
                 for m, b in zip(metrics, burst, strict=True)
             ]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    if "improved" in found:
+        lines += _improved_section(found["improved"])
     if "baselines" in found:
         lines += _baselines_section(found["baselines"])
     if "fig9" in found:
@@ -282,6 +294,44 @@ def _detail_sections(found: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _grid_rows(grid: dict[str, Any]) -> list[str]:
+    """One table row per controller of a grid summary, then who wins each case."""
+    lines = []
+    for name, row in grid["controllers"].items():
+        lines.append(
+            f"| {name} | {row['reward_per_step']:.4f} | "
+            f"{_fmt(row.get('abs_relative_speed_error'))} | {_fmt(row.get('heading_error'))} |"
+        )
+    if "win_table" in grid:
+        lines += ["", "Who wins each case:", "", grid["win_table"].rstrip("\n")]
+    return lines
+
+
+_GRID_HEADER = [
+    "| controller | reward per step | mean abs relative speed error | mean abs theta_e [rad] |",
+    "|---|---|---|---|",
+]
+
+
+def _improved_section(record: dict[str, Any]) -> list[str]:
+    """kutta's improved controller beside the pipeline's fine-tuned policies."""
+    summary = record["summary"]
+    grid = summary["grid"]
+    weights = ", ".join(f"{k} = {v:g}" for k, v in summary["reward"].items())
+    lines = [
+        "",
+        "## kutta's improved controller on the swimmer's grid (beyond the paper)",
+        "",
+        f"Stage wall time {record['seconds']:.0f} s (not part of the pipeline's). The "
+        f"pipeline's surrogate and transfer runs with the reward {weights} (deviations 45); "
+        f"{grid['episodes_per_controller']} episodes per controller, scored with the paper's "
+        "eq. (13) weights whatever the training reward.",
+        "",
+        *_GRID_HEADER,
+    ]
+    return lines + _grid_rows(grid)
+
+
 def _baselines_section(record: dict[str, Any]) -> list[str]:
     """The controllers of the ``baselines`` stage on the swimmer's grid, and who wins."""
     summary = record["summary"]
@@ -295,16 +345,9 @@ def _baselines_section(record: dict[str, Any]) -> list[str]:
         "reward per step of eq. (13) with the paper's weights, steady speed error after the "
         "transient, mean abs(theta_e).",
         "",
-        "| controller | reward per step | mean abs relative speed error | mean abs theta_e [rad] |",
-        "|---|---|---|---|",
+        *_GRID_HEADER,
     ]
-    for name, row in grid["controllers"].items():
-        lines.append(
-            f"| {name} | {row['reward_per_step']:.4f} | "
-            f"{_fmt(row.get('abs_relative_speed_error'))} | {_fmt(row.get('heading_error'))} |"
-        )
-    if "win_table" in grid:
-        lines += ["", "Who wins each case:", "", grid["win_table"].rstrip("\n")]
+    lines += _grid_rows(grid)
     costs = [
         f"{name} {stage}: {run['env_steps']} environment steps, {run['gradient_steps']} "
         f"gradient steps, {run['wall_seconds']:.0f} s"

@@ -16,9 +16,14 @@ last checkpoint):
    input exists (the direct runs at once), so no worker idles while work is left;
 6. ``fig678``: the swimmer policies before and after fine-tuning, and the baseline;
 7. ``fig9``: path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer;
-8. ``baselines`` (beyond the paper; on by default with the full budget only): the tuned
-   gait and stock SB3 TD3 / SAC beside the pipeline's policies on one evaluation grid on
-   the swimmer (:mod:`.baselines_stage`). Its wall time is reported on its own.
+8. ``improved`` (beyond the paper; on by default with the full budget only): kutta's
+   improved controller, the surrogate and swimmer runs of stages 3 and 5 with the reward
+   of deviations 45, on the swimmer's evaluation grid beside the fine-tuned pipeline
+   policies. Its wall time is reported on its own;
+9. ``baselines`` (beyond the paper; on by default with the full budget only): the tuned
+   gait and stock SB3 TD3 / SAC beside the pipeline's (and the improved controller's)
+   policies on one evaluation grid on the swimmer (:mod:`.baselines_stage`). Its wall time
+   is reported on its own.
 
 ``report.md`` sets each of the paper's numbers beside kutta's (:mod:`.report`).
 """
@@ -35,6 +40,7 @@ from kutta.experiments.budgets import Budget
 from kutta.experiments.context import Context
 from kutta.experiments.progress import StageClock
 from kutta.experiments.report import write_report
+from kutta.experiments.runs import IMPROVED_STAGE
 from kutta.experiments.stages import STAGES as STAGE_FUNCTIONS
 from kutta.fileio import write_json
 from kutta.parallel.executors import Executor, InProcessExecutor
@@ -43,11 +49,18 @@ from kutta.parallel.executors import Executor, InProcessExecutor
 STAGES = tuple(STAGE_FUNCTIONS)
 
 
-def default_stages(budget: Budget, baselines: bool | None = None) -> tuple[str, ...]:
-    """Every stage, the ``baselines`` stage only if ``baselines`` (default: the budget's
-    ``baselines_by_default``)."""
-    run = budget.baselines_by_default if baselines is None else baselines
-    return tuple(name for name in STAGES if run or name != BASELINES_STAGE)
+def default_stages(
+    budget: Budget, baselines: bool | None = None, improved: bool | None = None
+) -> tuple[str, ...]:
+    """Every stage, the ``baselines`` stage only if ``baselines`` and the ``improved`` stage
+    only if ``improved`` (defaults: the budget's ``baselines_by_default`` and
+    ``improved_by_default``)."""
+    skipped = set()
+    if not (budget.baselines_by_default if baselines is None else baselines):
+        skipped.add(BASELINES_STAGE)
+    if not (budget.improved_by_default if improved is None else improved):
+        skipped.add(IMPROVED_STAGE)
+    return tuple(name for name in STAGES if name not in skipped)
 
 
 def run_stage(context: Context, name: str, stage: Callable[[Context], dict[str, Any]]) -> bool:

@@ -7,7 +7,9 @@ A run's name is its family and its seed, ``<family>-s<seed>``:
 - ``transfer-low``, ``transfer-high``: fine-tuning on the swimmer from a surrogate's
   policy; ``direct``: DPG directly on the swimmer (stage ``swimmer``);
 - ``low-surrogate``, ``high-surrogate``: a surrogate policy evaluated on the swimmer
-  (stage ``fig678``).
+  (stage ``fig678``);
+- ``improved-low``, ``improved-transfer-low``: kutta's improved controller on the
+  low-speed surrogate and fine-tuned on the swimmer (stage ``improved``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,10 @@ SURROGATE_STAGE, SWIMMER_STAGE, FITS_STAGE = "surrogate", "swimmer", "fig3"
 FITS = ("low", "high")
 #: The family of the direct-RL baseline on the swimmer.
 DIRECT = "direct"
+#: The ``improved`` stage's directory and its run families (kutta's improved controller):
+#: DPG on the low-speed surrogate, then fine-tuning on the swimmer.
+IMPROVED_STAGE = "improved"
+IMPROVED_SURROGATE, IMPROVED_TRANSFER = "improved-low", "improved-transfer-low"
 
 
 def surrogate_family(fit: str, init: str) -> str:

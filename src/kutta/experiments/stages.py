@@ -366,6 +366,80 @@ def fig9(context: Context) -> dict[str, Any]:
     return summary
 
 
+#: The reward of kutta's improved controller (beyond the paper, deviations 45): eq. (13)
+#: with twice the paper's heading weights and the undershoot term, the weights the
+#: ablation chose (docs/rl.md, "kutta's improved controller"; the same as
+#: ``configs/improved-surrogate-dpg.toml``).
+IMPROVED_REWARD = {"speed_undershoot": 2.0, "heading_squared": 1.0, "heading_absolute": 0.2}
+
+
+def _improved(config: TrainConfig) -> TrainConfig:
+    """``config`` with the improved controller's reward."""
+    environment = dataclasses.replace(config.environment, reward=dict(IMPROVED_REWARD))
+    return dataclasses.replace(config, environment=environment)
+
+
+def _improved_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str]]:
+    """The improved stage's runs by name, and the surrogate run each transfer starts from:
+    the paper's surrogate and transfer runs (same budgets, seeds and pre-training) with
+    :data:`IMPROVED_REWARD`."""
+    budget, directory = context.budget, context.out / runs.IMPROVED_STAGE
+    jobs, needs = {}, {}
+    for seed in range(budget.seeds):
+        source = runs.run_name(runs.IMPROVED_SURROGATE, seed)
+        jobs[source] = TrainJob(
+            _improved(_surrogate_config(context, "surrogate-dpg", "low", seed)),
+            str(directory / source),
+        )
+        tuned = runs.run_name(runs.IMPROVED_TRANSFER, seed)
+        init = dataclasses.replace(
+            load_config("transfer").init, checkpoint=str(runs.best_checkpoint(directory / source))
+        )
+        config = _config(
+            "transfer",
+            iterations=budget.swimmer_trajectories,
+            updates_per_iteration=budget.swimmer_updates,
+            selection=budget.selection(budget.swimmer_trajectories),
+            init=init,
+            seed=seed,
+        )
+        jobs[tuned] = TrainJob(_improved(config), str(directory / tuned))
+        needs[tuned] = source
+    return jobs, needs
+
+
+def improved(context: Context) -> dict[str, Any]:
+    """kutta's improved controller (beyond the paper): trained as the paper's pipeline is,
+    with :data:`IMPROVED_REWARD`, then on the swimmer's evaluation grid beside the
+    pipeline's fine-tuned policies (every one scored with the paper's eq. 13 weights)."""
+    from kutta.envs.spec import EnvironmentSpec
+    from kutta.experiments.controller_grid import PolicyController
+    from kutta.experiments.grid_runs import run_grid_eval
+    from kutta.policy import Policy
+
+    jobs, needs = _improved_jobs(context)
+    directory = context.directory(runs.IMPROVED_STAGE)
+    trained = _run_jobs(context, runs.IMPROVED_STAGE, jobs, needs)
+    candidates = {name: directory / name for name in jobs}
+    for seed in range(context.budget.seeds):
+        name = runs.run_name(runs.transfer_family("low"), seed)
+        candidates[name] = context.out / runs.SWIMMER_STAGE / name
+    controllers = [
+        PolicyController(Policy.load(runs.best_checkpoint(run)), name)
+        for name, run in candidates.items()
+        if runs.best_checkpoint(run).exists()
+    ]
+    context.log(f"[{runs.IMPROVED_STAGE}] {len(controllers)} controllers on the swimmer's grid")
+    grid = run_grid_eval(
+        controllers,
+        EnvironmentSpec.swimmer(),
+        context.budget.grid(),
+        directory / "grid",
+        context.executor,
+    )
+    return {"reward": dict(IMPROVED_REWARD), "runs": trained, "grid": grid}
+
+
 #: The stages in the order they run, each with the function that runs it.
 STAGES: dict[str, Callable[[Context], dict[str, Any]]] = {
     "fig2": fig2,
@@ -375,5 +449,6 @@ STAGES: dict[str, Callable[[Context], dict[str, Any]]] = {
     "swimmer": swimmer,
     "fig678": fig678,
     "fig9": fig9,
+    runs.IMPROVED_STAGE: improved,
     baselines_stage.STAGE: baselines_stage.baselines,
 }

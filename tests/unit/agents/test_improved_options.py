@@ -205,20 +205,30 @@ def test_a_run_with_every_option_resumes_to_the_uninterrupted_run(
 
 
 @pytest.mark.parametrize(
-    ("name", "paper"),
+    ("stage", "name", "paper"),
     [
-        ("improved-surrogate-dpg.toml", "surrogate-dpg.toml"),
-        ("quick-improved-surrogate-dpg.toml", "ablation-surrogate-dpg.toml"),
+        ("surrogate-dpg", "improved-surrogate-dpg.toml", "surrogate-dpg.toml"),
+        ("surrogate-dpg", "quick-improved-surrogate-dpg.toml", "ablation-surrogate-dpg.toml"),
+        ("transfer", "improved-transfer.toml", "transfer.toml"),
     ],
 )
-def test_an_improved_config_is_its_paper_config_with_the_options(name: str, paper: str) -> None:
-    improved = load_config("surrogate-dpg", CONFIGS / name)
-    baseline = load_config("surrogate-dpg", CONFIGS / paper)
+def test_an_improved_config_is_its_paper_config_with_the_options(
+    stage: str, name: str, paper: str
+) -> None:
+    from kutta.experiments.stages import IMPROVED_REWARD
+
+    improved = load_config(stage, CONFIGS / name)
+    baseline = load_config(stage, CONFIGS / paper)
     reward = improved.environment.spec().task.reward
     assert reward.speed_undershoot > 0.0
     assert reward.heading_squared > RewardWeights().heading_squared
+    assert dict(improved.environment.reward) == IMPROVED_REWARD  # what reproduce trains
     assert baseline.environment.reward == {}
+    init = improved.init
+    if stage == "transfer":  # it starts from the improved surrogate run, not the paper's
+        assert "improved-surrogate-dpg" in init.checkpoint
+        init = dataclasses.replace(init, checkpoint=baseline.init.checkpoint)
     undone = dataclasses.replace(
-        improved, environment=dataclasses.replace(improved.environment, reward={})
+        improved, environment=dataclasses.replace(improved.environment, reward={}), init=init
     )
     assert undone == baseline  # nothing else differs from the paper's algorithm
