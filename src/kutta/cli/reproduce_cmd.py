@@ -80,6 +80,29 @@ def reproduce(
     print_json({"report": str(report), "budget": chosen.name, "stages": list(stages)})
 
 
+@app.command(
+    "publish-policies",
+    short_help="Copy a reproduction's trained policies into plain checkpoint folders.",
+)
+@reports_errors
+def publish_policies(
+    out: Annotated[Path, typer.Argument(help="A `kutta reproduce` folder.")],
+    to: Annotated[Path, typer.Option(help="Folder to write (one checkpoint per run).")] = Path(
+        "policies/full"
+    ),
+) -> None:
+    """Copy the best actor and critic of every surrogate (pre-trained), swimmer and improved
+    run of OUT into TO/<run>/, with TO/index.json and TO/README.md. Each folder is a
+    checkpoint that `kutta evaluate`, `kutta track`, `kutta export` and `kutta grid-eval`
+    accept."""
+    from kutta.experiments.publish import publish_policies as publish
+
+    if not out.is_dir():
+        raise ParameterError(f"{str(out)!r} is not a folder (a `kutta reproduce` output)")
+    entries = publish(out, to)
+    print_json({"to": str(to), "policies": [entry["name"] for entry in entries]})
+
+
 def _stages(
     chosen: Budget, named: list[str] | None, baselines: bool | None, improved: bool | None
 ) -> tuple[str, ...]:
