@@ -331,7 +331,8 @@ def check_resolved(config: TrainConfig) -> None:
 
 
 #: What the two swimmer stages share: one trajectory per iteration, Gaussian exploration,
-#: one curriculum phase over the whole speed range, checkpoints every 10 iterations.
+#: one curriculum phase over the whole speed range, checkpoints every 10 iterations, and
+#: the raw actions of the DPG targets bounded at 3 tau_m (deviations 46).
 _SWIMMER_STAGE: dict[str, Any] = {
     "environment.backend": "swimmer",
     "iterations": 150,
@@ -345,6 +346,7 @@ _SWIMMER_STAGE: dict[str, Any] = {
     "curriculum.actor_freeze_iterations": 0,
     "evaluate_every": 0,
     "checkpoint_every": 10,
+    "dpg.action_bound": 12.0,  # 3 tau_m: deviations 46
 }
 
 #: Each stage's departures from the TrainConfig defaults (dotted keys), the paper's values.

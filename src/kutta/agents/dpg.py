@@ -70,6 +70,13 @@ class DPGSettings:
         adam: the optimiser's settings, shared by actor and critic.
         target_rate: Polyak rate tau of the target networks of eq. (15), in (0, 1]; 1 (the
             paper): no target networks (beyond the paper: deviations 45).
+        action_bound: when > 0, the raw actions of eq. (16)'s actor targets and of eq.
+            (15)'s bootstrap ``mu(s+1)`` are clipped to ``[-action_bound, action_bound]``
+            (actor-output units; 0, the paper: no bound). The torque ``tau_m tanh(a /
+            tau_m)`` is saturated there, so the bound changes no torque by more than
+            ``tau_m (1 - tanh(bound / tau_m))``, but it keeps the actor from drifting along
+            that flat direction, where the critic, fed the raw action, only extrapolates
+            (deviations 46; the swimmer stages use 3 tau_m).
     """
 
     gamma: float = 0.99
@@ -82,6 +89,7 @@ class DPGSettings:
     precision: str = "float32"
     adam: AdamSettings = field(default_factory=AdamSettings)
     target_rate: float = 1.0
+    action_bound: float = 0.0
 
     def __post_init__(self) -> None:
         gamma = checks.non_negative("dpg.gamma", self.gamma)
@@ -107,6 +115,8 @@ class DPGSettings:
                 f"dpg.target_rate must lie in (0, 1] (1: no target networks), got {rate!r}"
             )
         object.__setattr__(self, "target_rate", rate)
+        bound = checks.non_negative("dpg.action_bound", self.action_bound)
+        object.__setattr__(self, "action_bound", bound)
 
     @property
     def uses_targets(self) -> bool:
@@ -173,21 +183,30 @@ def _rows(array: np.ndarray, dtype: type[np.floating[Any]]) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=dtype)
 
 
+def _bounded(actions: np.ndarray, bound: float) -> np.ndarray:
+    """``actions`` clipped to ``[-bound, bound]``, or unchanged if ``bound`` is 0."""
+    return np.clip(actions, -bound, bound) if bound > 0.0 else actions
+
+
 def critic_targets(
     actor: Actor,
     critic: Critic,
     batch: dict[str, np.ndarray],
     gamma: float,
     precision: str = "float64",
+    action_bound: float = 0.0,
 ) -> np.ndarray:
     """Eq. (15): (N, 1) float64 ``r + gamma (1 - terminated) Q(s+1, mu(s+1))``.
 
     ``batch`` holds (N,) rewards, (N, n) next_states and (N,) bool terminated. The
-    bootstrap ``Q(s+1, mu(s+1))`` is evaluated in ``precision`` (then widened).
+    bootstrap ``Q(s+1, mu(s+1))`` is evaluated in ``precision`` (then widened), with
+    ``mu(s+1)`` clipped to ``action_bound`` when it is > 0 (:class:`DPGSettings`).
     """
     dtype = dtype_of(precision)
     next_states = _rows(batch["next_states"], dtype)
-    next_actions = batch_forward(_flat(actor, dtype), _sizes(actor), next_states)
+    next_actions = _bounded(
+        batch_forward(_flat(actor, dtype), _sizes(actor), next_states), action_bound
+    )
     inputs = np.concatenate([next_states, next_actions], axis=1)
     bootstrap = batch_forward(_flat(critic, dtype), _sizes(critic), inputs)[:, 0]
     alive = ~np.asarray(batch["terminated"], dtype=bool)
@@ -241,15 +260,17 @@ def actor_targets(
     method: str,
     step: float,
     precision: str = "float64",
+    action_bound: float = 0.0,
 ) -> np.ndarray:
     """Eq. (16): (N, 1) float64 ``mu(s) + alpha dQ/da(s, mu(s))`` at (N, n) states.
 
-    ``mu(s)`` is evaluated in ``precision``; dQ/da as :func:`action_gradient` says.
+    ``mu(s)`` is evaluated in ``precision``; dQ/da as :func:`action_gradient` says. With
+    ``action_bound`` > 0 the targets are clipped to it (:class:`DPGSettings`).
     """
     dtype = dtype_of(precision)
     greedy = batch_forward(_flat(actor, dtype), _sizes(actor), _rows(states, dtype))
     gradient = action_gradient(critic, states, greedy, method, step, precision)
-    targets: np.ndarray = greedy.astype(np.float64) + alpha * gradient
+    targets: np.ndarray = _bounded(greedy.astype(np.float64) + alpha * gradient, action_bound)
     return targets
 
 
@@ -279,7 +300,10 @@ def update(
         assert learner.target_actor is not None
         assert learner.target_critic is not None
         bootstrap_actor, bootstrap_critic = learner.target_actor, learner.target_critic
-    q_target = critic_targets(bootstrap_actor, bootstrap_critic, batch, settings.gamma, precision)
+    bound = settings.action_bound
+    q_target = critic_targets(
+        bootstrap_actor, bootstrap_critic, batch, settings.gamma, precision, bound
+    )
     mu_target = actor_targets(
         actor,
         critic,
@@ -288,6 +312,7 @@ def update(
         settings.gradient,
         settings.finite_difference_step,
         precision,
+        bound,
     )
     critic_inputs = np.concatenate([batch["states"], batch["actions"]], axis=1)
     critic_loss = fit(
