@@ -194,3 +194,39 @@ def test_float32_update_runs_and_is_deterministic() -> None:
     for a, b in zip(first_weights, second_weights, strict=True):
         np.testing.assert_array_equal(a, b)
         assert np.array_equal(a.astype(np.float32).astype(np.float64), a)
+
+
+def test_the_action_bound_clips_the_actor_targets_and_the_bootstrap_action() -> None:
+    actor, critic = Actor(), Critic()
+    _constant(actor, 30.0)  # far out on the saturated torque, 4 tanh(30 / 4) = 3.99999
+    _linear_in_action(critic, slope=2.0, offset=1.0)  # Q grows with a without limit
+    states = np.zeros((3, 4))
+    free = actor_targets(actor, critic, states, alpha=0.5, method="autograd", step=1e-5)
+    np.testing.assert_allclose(free[:, 0], 31.0)  # the paper's rule: further out
+    bounded = actor_targets(actor, critic, states, 0.5, "autograd", 1e-5, action_bound=12.0)
+    np.testing.assert_allclose(bounded[:, 0], 12.0)
+    batch = {
+        "rewards": np.zeros(2),
+        "next_states": np.zeros((2, 4)),
+        "terminated": np.zeros(2, dtype=bool),
+    }
+    # Q(s', mu(s')) = 2 * 30 + 1 without the bound, 2 * 12 + 1 with it
+    np.testing.assert_allclose(critic_targets(actor, critic, batch, 1.0)[:, 0], 61.0)
+    np.testing.assert_allclose(critic_targets(actor, critic, batch, 1.0, "float64", 12.0), 25.0)
+    _constant(actor, -30.0)
+    low = actor_targets(actor, critic, states, 0.5, "autograd", 1e-5, action_bound=12.0)
+    np.testing.assert_allclose(low[:, 0], -12.0)
+
+
+def test_the_action_bound_is_checked_and_off_by_default() -> None:
+    import pytest
+
+    from kutta.agents.config import load_config
+    from kutta.errors import ParameterError
+
+    assert DPGSettings().action_bound == 0.0  # the paper
+    assert load_config("surrogate-dpg").dpg.action_bound == 0.0
+    for stage in ("transfer", "direct-swimmer"):  # deviations 46: 3 tau_m
+        assert load_config(stage).dpg.action_bound == 12.0
+    with pytest.raises(ParameterError, match="action_bound"):
+        DPGSettings(action_bound=-1.0)
