@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -59,6 +60,14 @@ class Context:
         yield from tqdm(
             items, desc=label, total=total, disable=not self.progress, dynamic_ncols=True
         )
+
+    @contextlib.contextmanager
+    def counter(self, label: str, total: int) -> Iterator[Callable[[int, Any], None]]:
+        """A progress bar labelled ``label`` over ``total`` items finished in any order (when
+        progress is on): yields the ``on_done`` callback of
+        :meth:`~kutta.parallel.executors.Executor.map_scheduled`, which advances it."""
+        with tqdm(total=total, desc=label, disable=not self.progress, dynamic_ncols=True) as bar:
+            yield lambda _index, _result: bar.update(1)
 
     def summary(self, stage: str) -> dict[str, Any]:
         """The summary a finished stage recorded."""

@@ -337,31 +337,40 @@ def fig678(context: Context) -> dict[str, Any]:
     return summary
 
 
+def _track_case(case: tuple[str, str, str, float]) -> dict[str, Any]:
+    """One fig9 track, ``(checkpoint, path, out, max_seconds)``: its metrics (picklable, for
+    the executor's workers)."""
+    from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
+
+    checkpoint, name, out, seconds = case
+    settings = TrackingSettings("swimmer", max_seconds=seconds)
+    metrics: dict[str, Any] = track_to_directory(checkpoint, name, out, settings=settings)
+    return metrics
+
+
 def fig9(context: Context) -> dict[str, Any]:
     """Path tracking of a line, a sinusoid and a circle by the fine-tuned swimmer (Fig. 9).
 
-    Every seed's fine-tuned low-speed policy tracks the three paths; seed 0's runs are in
-    ``fig9/PATH``, the others' in ``fig9/sSEED/PATH``. The summary maps each path to the
-    metrics of every seed (``{path: {"s0": metrics, ...}}``).
+    Every seed's fine-tuned low-speed policy tracks the three paths, the tracks side by side
+    on the executor's workers; seed 0's runs are in ``fig9/PATH``, the others' in
+    ``fig9/sSEED/PATH``. The summary maps each path to the metrics of every seed
+    (``{path: {"s0": metrics, ...}}``).
     """
-    from kutta.experiments.track_checkpoint import (
-        BUILTIN_PATHS,
-        TrackingSettings,
-        track_to_directory,
-    )
+    from kutta.experiments.track_checkpoint import BUILTIN_PATHS
 
     directory = context.directory("fig9")
     summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
-    settings = TrackingSettings("swimmer", max_seconds=context.budget.tracking_seconds)
-    cases = [(seed, name) for seed in range(context.budget.seeds) for name in BUILTIN_PATHS]
-    for seed, name in context.bar(cases, "[fig9] paths", len(cases)):
+    planned = [(seed, name) for seed in range(context.budget.seeds) for name in BUILTIN_PATHS]
+    cases = []
+    for seed, name in planned:
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
-        record = track_to_directory(
-            runs.best_checkpoint(run),
-            name,
-            directory / name if seed == 0 else directory / f"s{seed}" / name,
-            settings=settings,
+        out = directory / name if seed == 0 else directory / f"s{seed}" / name
+        cases.append(
+            (str(runs.best_checkpoint(run)), name, str(out), context.budget.tracking_seconds)
         )
+    with context.counter("[fig9] paths", len(cases)) as done:
+        records = context.executor.map_scheduled(_track_case, cases, on_done=done)
+    for (seed, name), record in zip(planned, records, strict=True):
         summary[name][f"s{seed}"] = record["metrics"]
     return summary
 
