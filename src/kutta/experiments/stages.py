@@ -446,6 +446,7 @@ def improved(context: Context) -> dict[str, Any]:
         directory / "grid",
         context.executor,
     )
+    grid["out"] = Path(grid["out"]).relative_to(context.out).as_posix()  # as the run_dirs
     return {"reward": dict(IMPROVED_REWARD), "runs": trained, "grid": grid}
 
 
