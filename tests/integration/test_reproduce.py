@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -26,6 +27,20 @@ TINY = Budget(
     evaluation_seconds=10.0,
     limit_cycle_seconds=30.0,
 )
+
+
+def _train_then(out: Path, stage: str, monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
+    """The TINY fits and training runs, then ``stage`` on a one-case grid; its summary."""
+    from kutta.experiments import budgets
+    from kutta.experiments.controller_grid import EvaluationGrid
+
+    tiny_grid = EvaluationGrid(
+        speeds=(1.0,), heading_steps=(), seeds=(0,), episode_seconds=20.0, transient=10.0
+    )
+    monkeypatch.setattr(budgets.Budget, "grid", lambda self: tiny_grid)
+    reproduce(out, TINY, log=lambda _: None, stages=("fig3", "surrogate", "swimmer", stage))
+    summary: dict[str, Any] = json.loads((out / stage / "stage.json").read_text())["summary"]
+    return summary
 
 
 def test_one_stage_runs_writes_its_marker_and_a_rerun_reuses_it(tmp_path: Path) -> None:
@@ -142,18 +157,10 @@ def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one
     """A tiny improved stage: its surrogate and transfer runs, then one grid with the
     pipeline's fine-tuned policy; the pipeline's total time leaves the stage out."""
     from kutta.agents.config import load_config
-    from kutta.experiments import budgets
-    from kutta.experiments.controller_grid import EvaluationGrid
     from kutta.experiments.stages import IMPROVED_REWARD
 
-    tiny_grid = EvaluationGrid(
-        speeds=(1.0,), heading_steps=(), seeds=(0,), episode_seconds=20.0, transient=10.0
-    )
-    monkeypatch.setattr(budgets.Budget, "grid", lambda self: tiny_grid)
     out = tmp_path / "repro"
-    stages = ("fig3", "surrogate", "swimmer", "improved")
-    reproduce(out, TINY, log=lambda _: None, stages=stages)
-    summary = json.loads((out / "improved" / "stage.json").read_text())["summary"]
+    summary = _train_then(out, "improved", monkeypatch)
     assert set(summary["runs"]) == {"improved-low-s0", "improved-transfer-low-s0"}
     assert set(summary["grid"]["controllers"]) == {
         "improved-low-s0",
@@ -181,8 +188,7 @@ def test_the_baselines_stage_compares_every_controller(
 ) -> None:
     """A tiny baselines stage: gait, SB3 TD3/SAC and the pipeline's policies on one grid."""
     from kutta.baselines import config as baseline_config
-    from kutta.experiments import budgets, gait
-    from kutta.experiments.controller_grid import EvaluationGrid
+    from kutta.experiments import gait
 
     tiny_sb3 = baseline_config.BaselineBudget("quick", 200, 4, 1, 1, 20, 1, 1)
     monkeypatch.setitem(baseline_config.BUDGETS, "quick", tiny_sb3)
@@ -197,14 +203,8 @@ def test_the_baselines_stage_compares_every_controller(
         step_time=10.0,
     )
     monkeypatch.setattr(gait, "GaitSearchSettings", lambda: tiny_search)
-    tiny_grid = EvaluationGrid(
-        speeds=(1.0,), heading_steps=(), seeds=(0,), episode_seconds=20.0, transient=10.0
-    )
-    monkeypatch.setattr(budgets.Budget, "grid", lambda self: tiny_grid)
     out = tmp_path / "repro"
-    stages = ("fig3", "surrogate", "swimmer", "baselines")
-    reproduce(out, TINY, log=lambda _: None, stages=stages)
-    summary = json.loads((out / "baselines" / "stage.json").read_text())["summary"]
+    summary = _train_then(out, "baselines", monkeypatch)
     controllers = set(summary["grid"]["controllers"])
     assert controllers == {
         "low-surrogate-s0",
