@@ -234,14 +234,26 @@ def fig5(context: Context) -> dict[str, Any]:
     return summary
 
 
+def _swimmer_config(context: Context, stage: str, seed: int, start: Path | None) -> TrainConfig:
+    """Swimmer stage ``stage`` at the budget's swimmer size, from checkpoint ``start`` (a
+    transfer) or from its stage's own initialisation (None)."""
+    budget = context.budget
+    changes: dict[str, Any] = {}
+    if start is not None:
+        changes["init"] = dataclasses.replace(load_config(stage).init, checkpoint=str(start))
+    return _config(
+        stage,
+        iterations=budget.swimmer_trajectories,
+        updates_per_iteration=budget.swimmer_updates,
+        selection=budget.selection(budget.swimmer_trajectories),
+        seed=seed,
+        **changes,
+    )
+
+
 def _swimmer_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str]]:
     """The swimmer stage's runs by name, and the surrogate run each transfer starts from."""
     budget, directory = context.budget, context.out / runs.SWIMMER_STAGE
-    sizes = {
-        "iterations": budget.swimmer_trajectories,
-        "updates_per_iteration": budget.swimmer_updates,
-        "selection": budget.selection(budget.swimmer_trajectories),
-    }
     planned = []
     for seed in range(budget.seeds):
         planned += [(runs.transfer_family("low"), "low", seed), (runs.DIRECT, "", seed)]
@@ -252,12 +264,10 @@ def _swimmer_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str]
         if fit:
             source = runs.run_name(runs.surrogate_family(fit, "pretrain"), seed)
             best = runs.best_checkpoint(context.out / runs.SURROGATE_STAGE / source)
-            base = load_config("transfer")
-            init = dataclasses.replace(base.init, checkpoint=str(best))
-            config = _config("transfer", **sizes, init=init, seed=seed)
+            config = _swimmer_config(context, "transfer", seed, best)
             needs[name] = source
         else:
-            config = _config("direct-swimmer", **sizes, seed=seed)
+            config = _swimmer_config(context, "direct-swimmer", seed, None)
         jobs[name] = TrainJob(config, str(directory / name))
     return jobs, needs
 
@@ -401,16 +411,8 @@ def _improved_jobs(context: Context) -> tuple[dict[str, TrainJob], dict[str, str
             str(directory / source),
         )
         tuned = runs.run_name(runs.IMPROVED_TRANSFER, seed)
-        init = dataclasses.replace(
-            load_config("transfer").init, checkpoint=str(runs.best_checkpoint(directory / source))
-        )
-        config = _config(
-            "transfer",
-            iterations=budget.swimmer_trajectories,
-            updates_per_iteration=budget.swimmer_updates,
-            selection=budget.selection(budget.swimmer_trajectories),
-            init=init,
-            seed=seed,
+        config = _swimmer_config(
+            context, "transfer", seed, runs.best_checkpoint(directory / source)
         )
         jobs[tuned] = TrainJob(_improved(config), str(directory / tuned))
         needs[tuned] = source
