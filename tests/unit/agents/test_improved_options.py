@@ -8,6 +8,7 @@ networks resumes to the uninterrupted run.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -183,22 +184,11 @@ TINY = [
 
 
 def test_a_run_with_every_option_resumes_to_the_uninterrupted_run(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, killed_and_resumed: Callable[..., None]
 ) -> None:
     config = load_config("surrogate-dpg", None, TINY)
     trainer.train(config, tmp_path / "whole")
-    real_iteration = trainer._iteration
-
-    def killed_at_iteration_three(run: trainer._Run) -> dict[str, object]:
-        if run.iteration == 3:
-            raise KeyboardInterrupt
-        return real_iteration(run)
-
-    monkeypatch.setattr(trainer, "_iteration", killed_at_iteration_three)
-    with pytest.raises(KeyboardInterrupt):
-        trainer.train(config, tmp_path / "killed")
-    monkeypatch.setattr(trainer, "_iteration", real_iteration)
-    trainer.train(config, tmp_path / "killed", resume=True)
+    killed_and_resumed(config, tmp_path / "killed", None)
     whole = (tmp_path / "whole" / "metrics.csv").read_text().splitlines()
     killed = (tmp_path / "killed" / "metrics.csv").read_text().splitlines()
     assert [r.rsplit(",", 2)[0] for r in whole] == [r.rsplit(",", 2)[0] for r in killed]

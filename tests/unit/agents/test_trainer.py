@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -72,23 +73,15 @@ def test_same_seed_same_result(tmp_path: Path) -> None:
 
 
 def test_resume_after_a_kill_equals_the_uninterrupted_run(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, killed_and_resumed: Callable[..., None]
 ) -> None:
     config = load_config("surrogate-dpg", None, TINY)
     trainer.train(config, tmp_path / "whole")
-    real_iteration = trainer._iteration
 
-    def killed_at_iteration_three(run: trainer._Run) -> dict[str, object]:
-        if run.iteration == 3:  # after the checkpoint at 2 and one more logged iteration
-            raise KeyboardInterrupt
-        return real_iteration(run)
+    def three_rows_logged() -> None:  # iterations 0-2: the kill lost none of them
+        assert len(_rows(tmp_path / "killed")) == 3
 
-    monkeypatch.setattr(trainer, "_iteration", killed_at_iteration_three)
-    with pytest.raises(KeyboardInterrupt):
-        trainer.train(config, tmp_path / "killed")
-    assert len(_rows(tmp_path / "killed")) == 3
-    monkeypatch.setattr(trainer, "_iteration", real_iteration)
-    trainer.train(config, tmp_path / "killed", resume=True)
+    killed_and_resumed(config, tmp_path / "killed", three_rows_logged)
     _assert_same_run(tmp_path / "whole", tmp_path / "killed")
     changed = load_config("surrogate-dpg", None, [*TINY, "dpg.alpha=0.5"])
     with pytest.raises(ParameterError, match=r"differs from its config\.toml in dpg"):
