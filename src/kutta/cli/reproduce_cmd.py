@@ -99,6 +99,7 @@ def publish_policies(
 
     if not out.is_dir():
         raise ParameterError(f"{str(out)!r} is not a folder (a `kutta reproduce` output)")
+    checks.output_directory("--to", to)
     entries = publish(out, to)
     print_json({"to": str(to), "policies": [entry["name"] for entry in entries]})
 

@@ -87,3 +87,10 @@ def test_nothing_to_publish_and_a_damaged_checkpoint_are_refused(tmp_path: Path)
     result = CliRunner().invoke(app, ["publish-policies", str(tmp_path / "missing")])
     assert result.exit_code != 0
     assert "is not a folder" in result.output
+    (tmp_path / "a-file").write_text("not a folder")
+    result = CliRunner().invoke(
+        app, ["publish-policies", str(out), "--to", str(tmp_path / "a-file")]
+    )
+    assert result.exit_code != 0
+    assert "--to" in result.output
+    assert (tmp_path / "a-file").read_text() == "not a folder"
