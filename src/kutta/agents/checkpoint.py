@@ -41,7 +41,7 @@ from kutta.agents.fitting import AdamState
 from kutta.agents.networks import StateDict
 from kutta.envs.task import OBSERVATION_FIELDS
 from kutta.errors import ParameterError
-from kutta.fileio import load_npz, read_json_object, save_npz, write_json
+from kutta.fileio import load_npz, read_json_object, save_npz, save_npz_stored, write_json
 
 
 @dataclass
@@ -90,7 +90,7 @@ def save_checkpoint(directory: str | os.PathLike[str], checkpoint: Checkpoint) -
         save_npz(content / "optimizer.npz", **moments)
         state["adam_steps"] = {role: adam.step for role, adam in checkpoint.optimizers.items()}
     if checkpoint.buffer is not None:
-        save_npz(content / "buffer.npz", **checkpoint.buffer.state_arrays())
+        save_npz_stored(content / "buffer.npz", **checkpoint.buffer.state_arrays())
     if checkpoint.torch_rng is not None:
         save_npz(content / "rng.npz", torch=checkpoint.torch_rng)
     write_json(content / "state.json", state)

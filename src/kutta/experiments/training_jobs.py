@@ -55,22 +55,36 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
     }
 
 
-#: Rough seconds per unit of work of a training run on one core (benchmarks/RESULTS.md):
-#: one DPG update, one simulated second of a sleigh episode and of a swimmer episode.
+#: Rough seconds per unit of work of a training run on one core, measured in the
+#: paper-budget reproduction of 2026-12-17 (two runs side by side): one DPG update, one
+#: simulated second of a sleigh episode and of a swimmer episode through its environment.
 #: They only order the runs (longest first); nothing depends on their accuracy.
 COST_PER_UPDATE = 0.012
 COST_PER_SLEIGH_SECOND = 3e-5
-COST_PER_SWIMMER_SECOND = 6e-3
+COST_PER_SWIMMER_SECOND = 0.013
+
+#: A swimmer run from a random actor simulates about twice as slowly (direct RL took 450-610 s
+#: against 340-370 s for fine-tuning): the untrained policy barely moves the body, so its
+#: wake stays near it, where every vortex is summed directly instead of by the far expansion.
+RANDOM_INIT_SWIMMER_FACTOR = 2.0
 
 
 def estimated_seconds(config: TrainConfig) -> float:
-    """A rough wall time [s] of the run ``config`` on one core, to schedule longest first."""
+    """A rough wall time [s] of the run ``config`` on one core, to schedule longest first:
+    its exploratory episodes, updates, evaluations and selection episodes."""
+    from kutta.agents.trainer import selection_episodes  # the trainer imports torch
+
     simulated = COST_PER_SLEIGH_SECOND
     if config.environment.backend == "swimmer":
         simulated = COST_PER_SWIMMER_SECOND
+        if config.init.actor == "random":
+            simulated *= RANDOM_INIT_SWIMMER_FACTOR
     episodes = float(config.trajectories_per_iteration)
     if config.evaluate_every:
         episodes += len(config.evaluation_targets) / config.evaluate_every
+    if config.selection.kind == "evaluation":
+        chosen_on = selection_episodes(config.selection, config.environment.episode_seconds)
+        episodes += len(chosen_on) / config.selection.every
     per_iteration = (
         episodes * config.environment.episode_seconds * simulated
         + config.updates_per_iteration * COST_PER_UPDATE

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pytest
@@ -46,6 +47,12 @@ def test_checkpoint_round_trip_without_pickle(tmp_path) -> None:  # type: ignore
     np.testing.assert_array_equal(loaded.optimizers["actor"].second_moment, adam.second_moment)
     assert loaded.buffer is not None
     assert loaded.buffer.size == 2
+    for name, array in buffer.state_arrays().items():
+        np.testing.assert_array_equal(loaded.buffer.state_arrays()[name], array)
+    # The buffer (up to 300k transitions, written every checkpoint) is stored, not deflated:
+    # compressing it took 0.9 s per checkpoint of a surrogate run, a tenth of the run.
+    with zipfile.ZipFile(tmp_path / "ckpt" / "buffer.npz") as archive:
+        assert {item.compress_type for item in archive.infolist()} == {zipfile.ZIP_STORED}
     again = np.random.default_rng()
     again.bit_generator.state = loaded.state["rng"]
     assert again.random() == rng.random()
