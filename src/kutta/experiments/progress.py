@@ -1,11 +1,12 @@
 """Progress and wall time of ``kutta reproduce``'s stages, resumable.
 
-:class:`TrainingProgress` shows one bar over the iterations of every training run of a
-stage, with tqdm's estimate of the time left. The runs execute in pool workers (or on
-Ray), so the bar does not ask them: a thread in this process counts the rows of each
-run's ``metrics.csv`` once a second. :class:`StageClock` keeps a stage's wall time across
-invocations: it rewrites ``OUT/<stage>/wall.json`` every few seconds, so the time of a
-reproduction killed mid-stage is counted when it resumes (to within one interval).
+:class:`TrainingProgress` shows one bar over the work of every training run of a stage
+(iterations weighted by their estimated cost), with tqdm's estimate of the time left. The
+runs execute in pool workers (or on Ray), so the bar does not ask them: a thread in this
+process counts the rows of each run's ``metrics.csv`` once a second. :class:`StageClock`
+keeps a stage's wall time across invocations: it rewrites ``OUT/<stage>/wall.json`` every
+few seconds, so the time of a reproduction killed mid-stage is counted when it resumes (to
+within one interval).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from types import TracebackType
 
 from tqdm import tqdm
 
+from kutta.errors import ParameterError
 from kutta.fileio import read_json_object, write_json
 
 #: Seconds between the progress thread's looks at the runs' metrics files.
@@ -72,35 +74,60 @@ class _Ticker:
 
 
 class TrainingProgress(_Ticker):
-    """One bar over the iterations of ``runs``: (run directory, iterations it will reach).
+    """One bar over the work of ``runs``: (run directory, iterations it will reach).
+
+    ``costs`` (one per run) are the runs' estimated seconds per iteration on one core
+    (:func:`kutta.experiments.training_jobs.estimated_seconds` over its iterations): the
+    bar then fills with the estimated work done, not the iterations, so its estimate of the
+    time left holds when a stage mixes cheap and costly iterations (a sleigh iteration of
+    a surrogate run takes about 0.2 s, a swimmer iteration 2-4 s). The iterations done
+    are shown beside it. Without ``costs`` every iteration counts the same.
 
     Use as a context manager around the stage's training; disabled, it does nothing.
     """
 
-    def __init__(self, label: str, runs: Sequence[tuple[Path, int]], enabled: bool) -> None:
+    def __init__(
+        self,
+        label: str,
+        runs: Sequence[tuple[Path, int]],
+        enabled: bool,
+        costs: Sequence[float] | None = None,
+    ) -> None:
         super().__init__(POLL_SECONDS)
         self._runs = [(Path(run_dir), int(total)) for run_dir, total in runs]
+        weights = [1.0] * len(self._runs) if costs is None else [float(c) for c in costs]
+        if len(weights) != len(self._runs) or not all(w > 0.0 for w in weights):
+            raise ParameterError(f"costs must be {len(self._runs)} positive numbers, got {costs!r}")
+        self._weights = weights
         self._enabled = enabled
         self._bar: tqdm[None] | None = None
         self._label = label
+        self._iterations = sum(total for _, total in self._runs)
 
-    def _count(self) -> int:
-        return sum(min(finished_iterations(d), total) for d, total in self._runs)
+    def _done(self) -> tuple[int, float]:
+        """(iterations done, their estimated work) over the runs, each capped at its total."""
+        counts = [min(finished_iterations(d), total) for d, total in self._runs]
+        work = sum(count * weight for count, weight in zip(counts, self._weights, strict=True))
+        return sum(counts), work
 
     def tick(self) -> None:
         if self._bar is not None:
-            self._bar.n = self._count()
+            iterations, work = self._done()
+            self._bar.n = work
+            self._bar.set_postfix_str(f"{iterations}/{self._iterations} iterations", False)
             self._bar.refresh()
 
     def __enter__(self) -> TrainingProgress:
         if self._enabled and self._runs:
+            iterations, work = self._done()
             self._bar = tqdm(
-                total=sum(total for _, total in self._runs),
-                initial=self._count(),  # resumed runs: the rate counts only new work
+                total=sum(t * w for (_, t), w in zip(self._runs, self._weights, strict=True)),
+                initial=work,  # resumed runs: the rate counts only new work
                 desc=f"[{self._label}] {len(self._runs)} runs",
-                unit="it",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}] {postfix}",
                 dynamic_ncols=True,
             )
+            self._bar.set_postfix_str(f"{iterations}/{self._iterations} iterations", False)
             self.start()
         return self
 

@@ -20,7 +20,7 @@ from kutta.agents.config import CURVE_TARGETS, EVALUATION_TARGETS, TrainConfig, 
 from kutta.experiments import baselines_stage, runs
 from kutta.experiments.context import Context
 from kutta.experiments.progress import TrainingProgress
-from kutta.experiments.training_jobs import TrainJob, read_metrics, run_all
+from kutta.experiments.training_jobs import TrainJob, estimated_seconds, read_metrics, run_all
 
 
 def fig2(context: Context) -> dict[str, Any]:
@@ -138,6 +138,7 @@ def _run_jobs(
         label,
         [(Path(job.run_dir), job.config.iterations) for job in jobs.values()],
         context.progress,
+        [estimated_seconds(job.config) / job.config.iterations for job in jobs.values()],
     )
     with progress:
         results = run_all(list(jobs.values()), context.executor, after)

@@ -6,6 +6,8 @@ import json
 import time
 from pathlib import Path
 
+import pytest
+
 from kutta.experiments.progress import StageClock, TrainingProgress, finished_iterations
 
 
@@ -30,6 +32,25 @@ def test_training_progress_sums_runs_capped_at_their_totals(tmp_path: Path) -> N
         assert progress._bar.n == 3 + 4
     with TrainingProgress("stage", runs, enabled=False) as quiet:
         assert quiet._bar is None
+
+
+def test_training_progress_weighs_each_run_by_its_cost_per_iteration(tmp_path: Path) -> None:
+    runs = []
+    for name, rows, total in (("cheap", 50, 100), ("costly", 1, 10)):
+        run = tmp_path / name
+        run.mkdir()
+        (run / "metrics.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(rows)))
+        runs.append((run, total))
+    # 100 cheap iterations of 0.2 s and 10 costly ones of 3 s: 20 s and 30 s of work.
+    with TrainingProgress("stage", runs, enabled=True, costs=[0.2, 3.0]) as progress:
+        assert progress._bar is not None
+        assert progress._bar.total == pytest.approx(50.0)
+        assert progress._bar.n == pytest.approx(50 * 0.2 + 1 * 3.0)
+        assert "51/110 iterations" in str(progress._bar)
+    with pytest.raises(ValueError, match="2 positive numbers"):
+        TrainingProgress("stage", runs, enabled=True, costs=[1.0])
+    with pytest.raises(ValueError, match="2 positive numbers"):
+        TrainingProgress("stage", runs, enabled=True, costs=[1.0, 0.0])
 
 
 def test_stage_clock_adds_the_time_of_earlier_invocations(tmp_path: Path) -> None:
