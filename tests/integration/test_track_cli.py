@@ -104,8 +104,8 @@ def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
     assert "along the path" in result.stdout
 
 
-#: A sight horizon and a progress window other than the defaults.
-CHANGED = ["--sight-horizon", "6", "--progress-window", "4", "--json"]
+#: A sight horizon, a progress window and a speed gain other than the defaults.
+CHANGED = ["--sight-horizon", "6", "--progress-window", "4", "--speed-gain", "0.1", "--json"]
 
 
 def test_the_sight_horizon_and_progress_window_are_reported(
@@ -121,6 +121,8 @@ def test_the_sight_horizon_and_progress_window_are_reported(
     assert report["metrics"]["sight_horizon"] == 6.0
     assert report["metrics"]["progress_window"] == 4.0
     assert report["progress_window"] == 4.0
+    assert report["speed_gain"] == report["metrics"]["speed_gain"] == 0.1
+    assert "mean_speed_boost" in report["metrics"]
 
 
 @pytest.mark.parametrize(
@@ -135,6 +137,7 @@ def test_the_sight_horizon_and_progress_window_are_reported(
         (["--sight-horizon", "0"], "--sight-horizon must be > 0"),
         (["--progress-window", "0"], "--progress-window must be > 0"),
         (["--progress-window", "0.1"], "--progress-window must be at least two control"),
+        (["--speed-gain", "-1"], "--speed-gain must be >= 0"),
         (["--path", "octagon"], "allowed: line, sinusoid, circle, square, figure-eight"),
         (["--checkpoint-missing"], "does not exist"),
     ],

@@ -24,6 +24,12 @@ _SPEEDS_HELP = (
 )
 
 
+_SPEED_GAIN_HELP = (
+    "Speed loop gain k in 1/s (beyond the paper; 0: the policy is given u_ref): the target "
+    "speed becomes u_ref plus k times the distance the body lags behind u_ref along the path."
+)
+
+
 @app.command(short_help="Track a path with a trained policy and pure pursuit (Fig. 9).")
 @reports_errors
 def track(
@@ -47,6 +53,7 @@ def track(
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
     progress_window: Annotated[float, typer.Option(help=_WINDOW_HELP)] = 10.0,
+    speed_gain: Annotated[float, typer.Option(help=_SPEED_GAIN_HELP)] = 0.0,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print metrics.json on stdout.")
     ] = False,
@@ -57,14 +64,22 @@ def track(
     panels) and metrics.json / metrics.csv: cross-track distance [BL] beside that of an
     ideal pursuer (a point at the reference speed turning instantly to pure pursuit's
     heading: what pure pursuit's geometry itself costs), the body-frame speed error and the
-    progress-speed error (speed along the path) [BL/s], path completed, and d.
+    progress-speed error (speed along the path) [BL/s], path completed, and d. With
+    --speed-gain k > 0 the policy is given u_ref plus the integral of the progress it lags
+    behind (beyond the paper, which gives it u_ref).
     """
     from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
     checks.output_directory("--out", out)
     settings = TrackingSettings(
-        backend, sight_horizon, max_seconds, sleigh_params, seed, progress_window=progress_window
+        backend,
+        sight_horizon,
+        max_seconds,
+        sleigh_params,
+        seed,
+        progress_window=progress_window,
+        speed_gain=speed_gain,
     )
     report = track_to_directory(checkpoint, path, out, speeds, settings)
     typer.echo(f"kutta: tracking on {describe_line(report['environment'])}", err=True)

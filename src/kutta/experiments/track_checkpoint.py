@@ -66,6 +66,8 @@ class TrackingSettings:
         swimmer_options: extra keyword arguments of :class:`SwimmerEnv`.
         progress_window: window of the progress speed [s], > 0 (and at least two control
             steps: checked by the run, which knows dt).
+        speed_gain: the speed loop's gain k [1/s], >= 0
+            (:mod:`kutta.experiments.tracking_run`; 0: the paper's u_t = u_ref).
     """
 
     backend: str | None = None
@@ -75,6 +77,7 @@ class TrackingSettings:
     seed: int = 0
     swimmer_options: Mapping[str, Any] = field(default_factory=dict)
     progress_window: float = PROGRESS_SPEED_WINDOW
+    speed_gain: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -84,6 +87,7 @@ class TrackingSettings:
         object.__setattr__(
             self, "progress_window", checks.positive("--progress-window", self.progress_window)
         )
+        object.__setattr__(self, "speed_gain", checks.non_negative("--speed-gain", self.speed_gain))
         if self.backend is not None and self.backend not in TRACKING_BACKENDS:
             raise ParameterError(
                 f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {self.backend!r}"
@@ -119,8 +123,9 @@ DEFAULT_SPEEDS = {
     "figure-eight": "0:1.5,100:1.0",
 }
 
-#: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, rad, BL,
-#: BL, BL/s, BL/s): the last three are the closest arc length, the progress speed and u_ref
+#: Columns of ``trajectory.csv`` (units: s, BL, BL, rad, BL/s, rad/s, -, -, BL/s, BL/s, rad,
+#: BL, BL, BL/s, BL/s): ``u_target`` is the speed the policy was given (u_ref plus the speed
+#: loop's boost); the last three are the closest arc length, the progress speed and u_ref
 #: averaged over the same window (:func:`kutta.tracking.progress_speed`).
 TRAJECTORY_COLUMNS = (
     "t",
@@ -132,6 +137,7 @@ TRAJECTORY_COLUMNS = (
     "raw_action",
     "torque",
     "u_reference",
+    "u_target",
     "theta_target",
     "cross_track",
     "progress",
@@ -251,7 +257,9 @@ def track_checkpoint(
         settings.max_seconds,
         settings.progress_window,
     )
-    result = track(env, policy, path, schedule, horizon, seconds, settings.seed, window)
+    result = track(
+        env, policy, path, schedule, horizon, seconds, settings.seed, window, settings.speed_gain
+    )
     env.close()
     raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
     return dataclasses.replace(result, raw_action=raw, torque_limit=env.config.torque_limit)
@@ -336,6 +344,7 @@ def _trajectory_columns(result: TrackingResult) -> np.ndarray:
             raw,
             result.torque,
             result.u_reference,
+            result.u_target if result.u_target is not None else result.u_reference,
             result.theta_target,
             result.cross_track,
             result.progress if result.progress is not None else missing,
@@ -381,6 +390,7 @@ def track_to_directory(
         "speeds": spec,
         "sight_horizon": settings.sight_horizon,
         "progress_window": settings.progress_window,
+        "speed_gain": settings.speed_gain,
         "max_seconds": settings.max_seconds,
         "seed": settings.seed,
         **({"sleigh_params": settings.sleigh_params} if settings.sleigh_params else {}),

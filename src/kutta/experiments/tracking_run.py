@@ -7,6 +7,14 @@ maps the observation ``(u, omega, theta_e, u_t)`` to an action (paper, Fig. 9).
 Beside the body's own errors a run reports the pursuit-geometry floor (the ideal pursuer of
 :mod:`kutta.tracking.ideal` on the same path, schedule, d and dt) and the speed as progress
 along the path (:mod:`kutta.tracking.progress`), beside the body-frame speed error.
+
+**Speed loop (beyond the paper).** The paper gives the policy u_t = u_ref. A swimmer's
+progress along a path falls short of its body-frame speed (its velocity swings about the
+heading with every stroke, and a policy trained on eq. 13 undershoots u_t), so with
+``speed_gain`` k > 0 [1/s] the policy is given u_t = u_ref + b instead, b integrating the
+progress the body lags behind the reference: b += k (u_ref dt - (s_k - s_(k-1))), s the
+body's closest arc length, b kept within [-u_ref / 2, u_ref] (and u_t within the
+environment's range). k = 0 (the default) is the paper's loop.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ import numpy as np
 
 from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
+from kutta.envs.task import TARGET_SPEED_MAX
 from kutta.errors import ParameterError
 from kutta.tracking import (
     PROGRESS_SPEED_WINDOW,
@@ -94,7 +103,9 @@ class TrackingResult:
         None when not recorded; sight_horizon: pure pursuit's d [BL] (None: not recorded);
         progress: (T,) the body's closest arc length [BL], or None; progress_window: the
         progress speed's window [s]; ideal: the ideal pursuer's run on the same path,
-        schedule, d and dt (the pursuit-geometry floor), or None.
+        schedule, d and dt (the pursuit-geometry floor), or None; u_target: (T,) the
+        target speed the policy was given during step k (u_ref plus the speed loop's
+        boost), or None: u_ref; speed_gain: the speed loop's k [1/s] (0: none, the paper's).
     """
 
     t: np.ndarray
@@ -113,6 +124,8 @@ class TrackingResult:
     progress: np.ndarray | None = None
     progress_window: float = PROGRESS_SPEED_WINDOW
     ideal: IdealPursuit | None = None
+    u_target: np.ndarray | None = None
+    speed_gain: float = 0.0
 
     def progress_speed(self) -> ProgressSpeed | None:
         """The progress speed and the window-averaged u_ref (None without ``progress``)."""
@@ -126,7 +139,8 @@ class TrackingResult:
         * ``mean_cross_track``, ``max_cross_track`` [BL]; ``mean_speed_error`` = mean
           abs(u - u_ref) and ``mean_speed_bias`` = mean (u - u_ref) [BL/s] (> 0 overshoots),
           u the body-frame speed; ``fraction_completed``; ``duration`` [s];
-        * ``sight_horizon`` d [BL] when recorded;
+        * ``sight_horizon`` d [BL] when recorded; ``speed_gain`` k [1/s] and, with the
+          speed loop's targets, ``mean_speed_boost`` = mean (u_t - u_ref) [BL/s];
         * with ``progress``: ``mean_progress_speed``, ``mean_progress_speed_error``,
           ``mean_progress_speed_bias`` [BL/s] and ``progress_window`` [s]
           (:class:`~kutta.tracking.ProgressSpeed`);
@@ -143,6 +157,9 @@ class TrackingResult:
         }
         if self.sight_horizon is not None:
             metrics["sight_horizon"] = self.sight_horizon
+        metrics["speed_gain"] = self.speed_gain
+        if self.u_target is not None:
+            metrics["mean_speed_boost"] = float(np.mean(self.u_target - self.u_reference))
         speed = self.progress_speed()
         if speed is not None:
             metrics.update(speed.metrics())
@@ -160,6 +177,7 @@ def track(
     max_seconds: float,
     seed: int = 0,
     progress_window: float = PROGRESS_SPEED_WINDOW,
+    speed_gain: float = 0.0,
 ) -> TrackingResult:
     """Track ``path`` with ``policy`` in ``env`` until the path ends or ``max_seconds``.
 
@@ -167,15 +185,19 @@ def track(
     ``env`` must allow episodes of at least ``max_seconds`` (``episode_seconds``). The
     result holds the body's progress (speed measured over ``progress_window`` [s], at least
     two control steps) and the ideal pursuer's run on the same path, schedule, d and dt.
+    ``speed_gain`` > 0 closes the speed loop of the module docstring.
     """
     max_seconds = checks.positive("max_seconds", max_seconds)
     window = validate_progress_window(progress_window, env.config.dt)
+    gain = checks.non_negative("speed_gain", speed_gain)
+    dt = env.config.dt
     if env.config.episode_seconds + 1e-9 < max_seconds:
         raise ParameterError(
             f"the environment's episodes ({env.config.episode_seconds} s) are shorter than "
             f"max_seconds ({max_seconds} s)"
         )
     pursuer = PurePursuit(path, sight_horizon)
+    look_back = PROGRESS_WINDOW * pursuer.sight_horizon
     start, heading = path.points[0], _initial_heading(path)
     observation, info = env.reset(
         seed=seed,
@@ -187,13 +209,22 @@ def track(
     )
     rows: list[list[float]] = []
     indices: list[int] = []
-    steps = round(max_seconds / env.config.dt)
+    steps = round(max_seconds / dt)
+    boost, arc = 0.0, 0.0
     for _ in range(steps):
         target = pursuer.target_heading(info["x"], info["y"])
         indices.append(pursuer.target_index)
-        observation = env.set_targets(u_target=schedule.at(info["time"]), theta_target=target)
+        reference = schedule.at(info["time"])
+        commanded = min(max(reference + boost, 0.0), TARGET_SPEED_MAX)
+        observation = env.set_targets(u_target=commanded, theta_target=target)
         action = np.asarray(policy(observation), dtype=np.float32).reshape(1)
         observation, _, _, truncated, info = env.step(np.clip(action, -1.0, 1.0))
+        if gain > 0.0:
+            here = np.array([[info["x"], info["y"]]])
+            now = progress_along(path, here, np.array([pursuer.target_index]), look_back)
+            boost += gain * (reference * dt - (float(now[0]) - arc))
+            boost = min(max(boost, -0.5 * reference), reference)
+            arc = float(now[0])
         rows.append(
             [
                 info["time"],
@@ -203,17 +234,16 @@ def track(
                 info["u"],
                 info["omega"],
                 info["torque"],
-                info["u_target"],
+                reference,
                 target,
+                info["u_target"],
             ]
         )
         if pursuer.finished or truncated:
             break
     data = np.array(rows)
     position = data[:, 1:3]
-    progress = progress_along(
-        path, position, np.array(indices), PROGRESS_WINDOW * pursuer.sight_horizon
-    )
+    progress = progress_along(path, position, np.array(indices), look_back)
     return TrackingResult(
         t=data[:, 0],
         position=position,
@@ -223,6 +253,8 @@ def track(
         torque=data[:, 6],
         u_reference=data[:, 7],
         theta_target=data[:, 8],
+        u_target=data[:, 9],
+        speed_gain=gain,
         cross_track=path.cross_track_distance(position),
         completed=float(np.max(progress)) / path.length,
         sight_horizon=pursuer.sight_horizon,

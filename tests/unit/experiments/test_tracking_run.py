@@ -120,3 +120,63 @@ def test_episode_shorter_than_the_run_is_refused() -> None:
             10.0,
             max_seconds=20.0,
         )
+
+
+def _speed_scaled_gait(scale: float):  # type: ignore[no-untyped-def]
+    """tau = min(scale u_t, 4) sin t + 0.05 theta_e: slower than u_t at scale 0.6."""
+    clock = {"t": 0.0}
+
+    def policy(observation: np.ndarray) -> np.ndarray:
+        amplitude = min(scale * float(observation[3]), 4.0)
+        tau = amplitude * np.sin(clock["t"]) + 0.05 * float(observation[2])
+        clock["t"] += 0.1
+        return np.array([np.clip(tau / 4.0, -1.0, 1.0)])
+
+    return policy
+
+
+def _late_progress_bias(gain: float) -> tuple[float, np.ndarray, np.ndarray]:
+    env = SleighEnv(params="high-speed", episode_seconds=300.0)
+    result = track(
+        env,
+        _speed_scaled_gait(0.6),
+        Path.line(length=400.0),
+        SpeedSchedule.parse("0:1.0"),
+        sight_horizon=10.0,
+        max_seconds=300.0,
+        speed_gain=gain,
+    )
+    speed = result.progress_speed()
+    assert speed is not None
+    assert result.u_target is not None
+    late = result.t > 150.0
+    bias = float(np.mean(speed.speed[late] - speed.reference[late]))
+    return bias, result.u_target - result.u_reference, result.u_reference
+
+
+def test_the_speed_loop_brings_the_progress_speed_to_u_ref() -> None:
+    # Without the loop the gait swims its own speed: measured 0.53 BL/s of progress short.
+    open_bias, open_boost, _ = _late_progress_bias(0.0)
+    assert open_bias < -0.4
+    np.testing.assert_array_equal(open_boost, 0.0)  # the paper's loop: u_t = u_ref
+    # With k = 0.1 / s it asks for more (measured u_t 1.67, body u 1.38) and the progress
+    # over the second half is on u_ref (measured +0.006 BL/s).
+    closed_bias, boost, reference = _late_progress_bias(0.1)
+    assert abs(closed_bias) < 0.03
+    assert np.mean(boost) > 0.3
+    assert np.all(boost <= reference + 1e-12)
+    assert np.all(boost >= -0.5 * reference - 1e-12)
+
+
+def test_a_negative_speed_gain_is_refused() -> None:
+    env = SleighEnv(params="high-speed", episode_seconds=10.0)
+    with pytest.raises(ParameterError, match="speed_gain must be >= 0"):
+        track(
+            env,
+            _speed_scaled_gait(0.6),
+            Path.line(length=50.0),
+            SpeedSchedule.parse("0:1.0"),
+            sight_horizon=10.0,
+            max_seconds=10.0,
+            speed_gain=-0.1,
+        )
