@@ -124,7 +124,7 @@ class TrainingProgress(_Ticker):
                 total=sum(t * w for (_, t), w in zip(self._runs, self._weights, strict=True)),
                 initial=work,  # resumed runs: the rate counts only new work
                 desc=f"[{self._label}] {len(self._runs)} runs",
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}] {postfix}",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]",
                 dynamic_ncols=True,
             )
             self._bar.set_postfix_str(f"{iterations}/{self._iterations} iterations", False)
