@@ -97,13 +97,35 @@ def run_all(
     executor: Executor,
     after: list[list[int]] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the jobs side by side on ``executor``, longest first (each run is in-process).
+    """Run the jobs side by side on ``executor``, longest chain first (each run is
+    in-process).
 
     ``after[i]`` lists the jobs whose results job i needs (e.g. the checkpoint it starts
-    from); it starts only once they have finished.
+    from); it starts only once they have finished. Of the jobs that may start, the one with
+    the longest estimated chain of work (:func:`chain_seconds`) goes first, so a surrogate
+    run whose fine-tuning waits for it starts before one that nothing waits for.
     """
-    cost = [estimated_seconds(job.config) for job in jobs]
+    cost = chain_seconds([estimated_seconds(job.config) for job in jobs], after)
     return executor.map_scheduled(run_train_job, jobs, after=after, cost=cost)
+
+
+def chain_seconds(own: list[float], after: list[list[int]] | None) -> list[float]:
+    """Each job's own cost plus the longest chain of the jobs that wait for it (its
+    "upward rank"): ``own[i] + max(chain[j] for j with i in after[j])``."""
+    waiting: list[list[int]] = [[] for _ in own]
+    for j, needs in enumerate(after or []):
+        for i in needs:
+            waiting[i].append(j)
+    chain: dict[int, float] = {}
+
+    def rank(i: int, depth: int = 0) -> float:
+        if depth > len(own):
+            raise ParameterError("the jobs' dependencies form a cycle")
+        if i not in chain:
+            chain[i] = own[i] + max((rank(j, depth + 1) for j in waiting[i]), default=0.0)
+        return chain[i]
+
+    return [rank(i) for i in range(len(own))]
 
 
 def read_metrics(run_dir: str | Path, column: str) -> tuple[np.ndarray, np.ndarray]:

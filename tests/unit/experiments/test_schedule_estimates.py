@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
+from kutta.errors import ParameterError
 from kutta.experiments import stages
 from kutta.experiments.budgets import FULL
 from kutta.experiments.context import Context
-from kutta.experiments.training_jobs import estimated_seconds
+from kutta.experiments.training_jobs import chain_seconds, estimated_seconds
 from kutta.parallel.executors import InProcessExecutor
 
 #: Wall seconds of the runs of the paper-budget reproduction of 2026-12-17 (two side by side):
@@ -36,3 +39,26 @@ def test_full_budget_runs_are_estimated_in_the_order_they_took(tmp_path: Path) -
     for name, estimate in cost.items():
         low, high = MEASURED[kind[name]]
         assert low / FACTOR <= estimate <= high * FACTOR, (name, estimate)
+
+
+def test_a_job_that_others_wait_for_counts_their_chain() -> None:
+    # 0 -> 2 -> 3 (job 2 needs 0, job 3 needs 2); job 1 stands alone.
+    chain = chain_seconds([5.0, 6.0, 2.0, 1.0], [[], [], [0], [2]])
+    assert chain == [8.0, 6.0, 3.0, 1.0]
+    assert chain_seconds([1.0, 2.0], None) == [1.0, 2.0]
+    with pytest.raises(ParameterError, match="form a cycle"):
+        chain_seconds([1.0, 1.0], [[1], [0]])
+
+
+def test_the_surrogate_runs_that_fine_tuning_waits_for_go_first(tmp_path: Path) -> None:
+    context = Context(tmp_path, FULL, InProcessExecutor(), lambda _: None)
+    jobs = {**stages._surrogate_jobs(context), **stages._swimmer_jobs(context)[0]}
+    needs = stages._swimmer_jobs(context)[1]
+    names = list(jobs)
+    after = [[names.index(needs[n])] if n in needs else [] for n in names]
+    own = [estimated_seconds(job.config) for job in jobs.values()]
+    chain = dict(zip(names, chain_seconds(own, after), strict=True))
+    waited_for = {needs[n] for n in needs}
+    assert min(chain[n] for n in waited_for) > max(
+        chain[n] for n in names if n not in waited_for and not n.startswith("transfer")
+    )
