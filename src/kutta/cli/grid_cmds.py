@@ -47,6 +47,13 @@ def grid_eval(
     seed: Annotated[
         list[int] | None, typer.Option("--seed", help="Seed instead of the grid's; repeat.")
     ] = None,
+    speed_gain: Annotated[
+        float,
+        typer.Option(
+            help="Speed loop gain k in 1/s around every policy (beyond the paper; 0: none): "
+            "the policy is given u_t plus k times the integrated u_t - u."
+        ),
+    ] = 0.0,
     executor: ExecutorOption = "auto",
     workers: WorkersOption = None,
     address: AddressOption = None,
@@ -69,7 +76,7 @@ def grid_eval(
     checks.output_directory("--out", out)
     spec = grid_spec(backend, sleigh_params)
     chosen = resolve_grid(grid, seed)
-    controllers = load_controllers(list(checkpoints or []), list(gait or []), spec)
+    controllers = load_controllers(list(checkpoints or []), list(gait or []), spec, speed_gain)
     with open_executor(executor, workers, address) as runner:
         summary = run_grid_eval(controllers, spec, chosen, out, runner)
     typer.echo(summary.get("win_table", ""), err=True, nl=False)

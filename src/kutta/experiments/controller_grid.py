@@ -3,8 +3,9 @@
 A :class:`Controller` maps a batch of observations and the time since the episode start to
 torques; :class:`PolicyController` wraps a :class:`kutta.Policy`, :class:`ActionController`
 any function of observations to actions in [-1, 1] (a stable-baselines3 model's
-``predict``), :class:`kutta.experiments.gait.TunedGait` the tuned sine gait. Every one of
-them runs on the same :class:`EvaluationGrid` (``docs/evaluation.md``):
+``predict``), :class:`kutta.experiments.gait.TunedGait` the tuned sine gait, and
+:class:`SpeedLoopController` any of them with a speed loop around it (beyond the paper).
+Every one of them runs on the same :class:`EvaluationGrid` (``docs/evaluation.md``):
 
 * constant heading (theta_t = 0) at u_t = 0.5, 1.0, 1.5, 2.0, 2.5 BL/s;
 * heading steps at u_t = 1.5: theta_t jumps from 0 to +pi/4, -pi/4, +pi/2 or -pi/2 at 50 s;
@@ -152,6 +153,63 @@ class ActionController:
         action = np.asarray(self.act(observations), dtype=np.float64).reshape(-1)
         torque: np.ndarray = self.torque_limit * action
         return torque
+
+
+class SpeedLoopController:
+    """A controller with a speed loop around it (beyond the paper, deviations 48).
+
+    The inner controller is given u_t + b instead of u_t, where the boost b integrates the
+    body-frame speed it lacks: before each step after the first, b += k (u_t - u) dt, with
+    u and u_t read from the observation, and b kept within [-u_t / 2, u_t] (u_t + b within
+    the environment's [0, 10]). In steady state the mean u is then u_t whatever the inner
+    policy's own bias, as long as it swims faster when asked to. The path tracker's loop
+    (:mod:`kutta.experiments.tracking_run`) is the same with the progress along the path in
+    place of u.
+
+    Args:
+        inner: the controller to wrap; it must read ``u`` and ``u_t``.
+        gain: k [1/s], > 0.
+        dt: the control interval [s].
+        name: how results call it (default: the inner name with the gain).
+    """
+
+    def __init__(self, inner: Controller, gain: float, dt: float, name: str | None = None) -> None:
+        fields = tuple(inner.observation_fields)
+        missing = [f for f in ("u", "u_t") if f not in fields]
+        if missing:
+            raise ParameterError(
+                f"{inner.name}: a speed loop needs a controller that reads u and u_t; "
+                f"it reads {', '.join(fields)}"
+            )
+        self.inner = inner
+        self.gain = checks.positive("speed_gain", gain)
+        self.dt = checks.positive("dt", dt)
+        self.name = f"{inner.name} + speed loop {self.gain:g}/s" if name is None else name
+        self.observation_fields = fields
+        self._speed, self._target = fields.index("u"), fields.index("u_t")
+        self._boost = np.zeros(0)
+        self._started = False
+
+    def reset(self, batch: int) -> None:
+        self.inner.reset(batch)
+        self._boost = np.zeros(checks.positive_int("batch", batch))
+        self._started = False
+
+    def torque(self, observations: np.ndarray, time: float) -> np.ndarray:
+        target = observations[:, self._target]
+        if self._started:  # the speed the last step reached, against the target it had
+            lag = target - observations[:, self._speed]
+            self._boost = np.clip(self._boost + self.gain * lag * self.dt, -0.5 * target, target)
+        self._started = True
+        seen = np.array(observations, dtype=np.float64)
+        seen[:, self._target] = np.clip(target + self._boost, 0.0, TARGET_SPEED_MAX)
+        torque: np.ndarray = np.asarray(self.inner.torque(seen, time), dtype=np.float64)
+        return torque.reshape(-1)
+
+    @property
+    def boost(self) -> np.ndarray:
+        """(B,) the current boost b [BL/s] of each episode."""
+        return self._boost.copy()
 
 
 def check_policy_fits(policy: Policy, spec: EnvironmentSpec) -> None:

@@ -22,6 +22,7 @@ from kutta.experiments.controller_grid import (
     Controller,
     EvaluationGrid,
     PolicyController,
+    SpeedLoopController,
     check_policy_fits,
     evaluate_grid,
     format_win_table,
@@ -88,14 +89,18 @@ def load_controllers(
     checkpoints: Sequence[str | os.PathLike[str]],
     gaits: Sequence[str | os.PathLike[str]],
     spec: EnvironmentSpec,
+    speed_gain: float = 0.0,
 ) -> list[Controller]:
     """Controllers of checkpoint folders / exported policies and gait files, each named
-    by its path.
+    by its path; with ``speed_gain`` k > 0 each policy runs inside a
+    :class:`~kutta.experiments.controller_grid.SpeedLoopController` of gain k (the gaits
+    as they are: they choose their stroke by u_t).
 
     Raises:
-        ParameterError: none given, a path given twice, a damaged file, or a policy
-            whose dt or tau_m is not ``spec``'s.
+        ParameterError: none given, a path given twice, a damaged file, a policy
+            whose dt or tau_m is not ``spec``'s, or a negative ``speed_gain``.
     """
+    gain = checks.non_negative("--speed-gain", speed_gain)
     paths = [str(p) for p in (*checkpoints, *gaits)]
     if not paths:
         raise ParameterError("give at least one CHECKPOINT or --gait GAIT.json to evaluate")
@@ -106,7 +111,10 @@ def load_controllers(
     for path in checkpoints:
         policy = Policy.load(path)
         check_policy_fits(policy, spec)
-        controllers.append(PolicyController(policy, str(path)))
+        controller: Controller = PolicyController(policy, str(path))
+        if gain > 0.0:
+            controller = SpeedLoopController(controller, gain, spec.dt)
+        controllers.append(controller)
     for path in gaits:
         gait = load_gait(path)
         gait.name = str(path)

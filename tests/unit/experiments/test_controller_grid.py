@@ -25,6 +25,7 @@ from kutta.experiments.controller_grid import (
     ActionController,
     EvaluationGrid,
     PolicyController,
+    SpeedLoopController,
     check_policy_fits,
     evaluate_grid,
     format_win_table,
@@ -339,3 +340,41 @@ def test_bad_grids_and_controllers_are_refused(sleigh: EnvironmentSpec) -> None:
     assert DEFAULT_GRID.cases[0].name == "u0.5"
     assert DEFAULT_GRID.cases[-1].name == "u1.5 step-90deg"
     assert len(DEFAULT_GRID.episodes()) == 27
+
+
+#: Constant heading from rest for long enough that the speed loop settles: 150 s, the last 75.
+STEADY = EvaluationGrid(
+    speeds=(0.5, 1.0),
+    heading_steps=(),
+    seeds=(0,),
+    episode_seconds=150.0,
+    transient=75.0,
+    step_time=75.0,
+    settling_seconds=5.0,
+    smoothing_seconds=4.0,
+    initial_spread=(0.0, 0.0, 0.0),
+)
+
+
+def test_the_speed_loop_brings_a_slow_policy_to_its_target_speed(
+    sleigh: EnvironmentSpec, shipped: PolicyController
+) -> None:
+    # The shipped quick policy swims about 40 % slow (measured -0.398 at 0.5, -0.417 at 1.0).
+    alone = evaluate_grid(shipped, sleigh, STEADY)
+    assert all(e.relative_speed_error < -0.3 for e in alone.episodes)
+    # Inside the loop (k = 0.1 / s) it is asked for more and swims on target (measured
+    # -0.3 % and -0.2 %), at the cost of more heading swing.
+    looped = SpeedLoopController(shipped, 0.1, sleigh.dt)
+    closed = evaluate_grid(looped, sleigh, STEADY)
+    assert all(abs(e.relative_speed_error) < 0.02 for e in closed.episodes)
+    assert looped.name == "shipped + speed loop 0.1/s"
+    assert np.all(looped.boost > 0.0)
+    assert np.all(looped.boost <= np.array(STEADY.speeds) + 1e-6)
+    assert pickle.loads(pickle.dumps(looped)).gain == 0.1  # it travels to pool workers
+
+
+def test_a_speed_loop_needs_u_and_u_t_and_a_positive_gain(shipped: PolicyController) -> None:
+    with pytest.raises(ParameterError, match="reads u and u_t; it reads u"):
+        SpeedLoopController(Constant(1.0), 0.1, 0.1)
+    with pytest.raises(ParameterError, match="speed_gain must be > 0"):
+        SpeedLoopController(shipped, 0.0, 0.1)

@@ -91,6 +91,10 @@ CASES = {
         ["grid-eval", str(SHIPPED), str(SHIPPED), "--out", "run"],
         "given twice",
     ),
+    "negative speed gain": (
+        ["grid-eval", str(SHIPPED), "--out", "run", "--speed-gain", "-0.1"],
+        "--speed-gain must be >= 0",
+    ),
     "not a gait": (["grid-eval", "--gait", "file", "--out", "run"], "cannot read the gait file"),
     "not a checkpoint": (
         ["grid-eval", "file", "--out", "run"],
