@@ -132,17 +132,19 @@ def read_json_object(path: str | os.PathLike[str], description: str = "file") ->
 
 def save_npz(path: str | os.PathLike[str], **arrays: Any) -> None:
     """Save arrays to a compressed ``.npz`` file atomically (no pickled objects)."""
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
-    write_bytes(path, buffer.getvalue())
+    _write_npz(path, np.savez_compressed, arrays)
 
 
 def save_npz_stored(path: str | os.PathLike[str], **arrays: Any) -> None:
     """:func:`save_npz` without compression: for large arrays written often (a replay
     buffer of 300k transitions: 0.03 s instead of 0.9 s, 15 MB instead of 12 MB), read
     back by the same :func:`load_npz`."""
+    _write_npz(path, np.savez, arrays)
+
+
+def _write_npz(path: str | os.PathLike[str], save: Any, arrays: dict[str, Any]) -> None:
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    save(buffer, **arrays)
     write_bytes(path, buffer.getvalue())
 
 

@@ -48,6 +48,7 @@ from kutta.envs.task import (
     validate_observations,
 )
 from kutta.errors import ParameterError, SimulationError
+from kutta.experiments.speed_loop import speed_loop_boost, speed_loop_target
 from kutta.fileio import write_json, write_text
 from kutta.frames import wrap_angle
 from kutta.parallel.executors import Executor, InProcessExecutor
@@ -198,11 +199,11 @@ class SpeedLoopController:
     def torque(self, observations: np.ndarray, time: float) -> np.ndarray:
         target = observations[:, self._target]
         if self._started:  # the speed the last step reached, against the target it had
-            lag = target - observations[:, self._speed]
-            self._boost = np.clip(self._boost + self.gain * lag * self.dt, -0.5 * target, target)
+            lag = (target - observations[:, self._speed]) * self.dt
+            self._boost = speed_loop_boost(self._boost, self.gain, lag, target)
         self._started = True
         seen = np.array(observations, dtype=np.float64)
-        seen[:, self._target] = np.clip(target + self._boost, 0.0, TARGET_SPEED_MAX)
+        seen[:, self._target] = speed_loop_target(target, self._boost)
         torque: np.ndarray = np.asarray(self.inner.torque(seen, time), dtype=np.float64)
         return torque.reshape(-1)
 

@@ -119,15 +119,14 @@ class TrainingProgress(_Ticker):
 
     def __enter__(self) -> TrainingProgress:
         if self._enabled and self._runs:
-            iterations, work = self._done()
             self._bar = tqdm(
                 total=sum(t * w for (_, t), w in zip(self._runs, self._weights, strict=True)),
-                initial=work,  # resumed runs: the rate counts only new work
+                initial=self._done()[1],  # resumed runs: the rate counts only new work
                 desc=f"[{self._label}] {len(self._runs)} runs",
                 bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]",
                 dynamic_ncols=True,
             )
-            self._bar.set_postfix_str(f"{iterations}/{self._iterations} iterations", False)
+            self.tick()
             self.start()
         return self
 

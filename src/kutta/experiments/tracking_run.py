@@ -27,8 +27,8 @@ import numpy as np
 
 from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
-from kutta.envs.task import TARGET_SPEED_MAX
 from kutta.errors import ParameterError
+from kutta.experiments.speed_loop import speed_loop_boost, speed_loop_target
 from kutta.tracking import (
     PROGRESS_SPEED_WINDOW,
     PROGRESS_WINDOW,
@@ -215,15 +215,15 @@ def track(
         target = pursuer.target_heading(info["x"], info["y"])
         indices.append(pursuer.target_index)
         reference = schedule.at(info["time"])
-        commanded = min(max(reference + boost, 0.0), TARGET_SPEED_MAX)
+        commanded = float(speed_loop_target(reference, boost))
         observation = env.set_targets(u_target=commanded, theta_target=target)
         action = np.asarray(policy(observation), dtype=np.float32).reshape(1)
         observation, _, _, truncated, info = env.step(np.clip(action, -1.0, 1.0))
         if gain > 0.0:
             here = np.array([[info["x"], info["y"]]])
             now = progress_along(path, here, np.array([pursuer.target_index]), look_back)
-            boost += gain * (reference * dt - (float(now[0]) - arc))
-            boost = min(max(boost, -0.5 * reference), reference)
+            lag = reference * dt - (float(now[0]) - arc)
+            boost = float(speed_loop_boost(boost, gain, lag, reference))
             arc = float(now[0])
         rows.append(
             [

@@ -19,13 +19,19 @@ def test_finished_iterations_counts_metric_rows(tmp_path: Path) -> None:
     assert finished_iterations(tmp_path) == 2
 
 
-def test_training_progress_sums_runs_capped_at_their_totals(tmp_path: Path) -> None:
-    runs = []
-    for name, rows, total in (("a", 3, 5), ("b", 9, 4)):
+def _logged_runs(tmp_path: Path, runs: list[tuple[str, int, int]]) -> list[tuple[Path, int]]:
+    """Run folders ``name`` whose ``metrics.csv`` holds ``rows`` rows, each with its total."""
+    made = []
+    for name, rows, total in runs:
         run = tmp_path / name
         run.mkdir()
         (run / "metrics.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(rows)))
-        runs.append((run, total))
+        made.append((run, total))
+    return made
+
+
+def test_training_progress_sums_runs_capped_at_their_totals(tmp_path: Path) -> None:
+    runs = _logged_runs(tmp_path, [("a", 3, 5), ("b", 9, 4)])
     with TrainingProgress("stage", runs, enabled=True) as progress:
         assert progress._bar is not None
         assert progress._bar.total == 9
@@ -35,12 +41,7 @@ def test_training_progress_sums_runs_capped_at_their_totals(tmp_path: Path) -> N
 
 
 def test_training_progress_weighs_each_run_by_its_cost_per_iteration(tmp_path: Path) -> None:
-    runs = []
-    for name, rows, total in (("cheap", 50, 100), ("costly", 1, 10)):
-        run = tmp_path / name
-        run.mkdir()
-        (run / "metrics.csv").write_text("iteration\n" + "".join(f"{i}\n" for i in range(rows)))
-        runs.append((run, total))
+    runs = _logged_runs(tmp_path, [("cheap", 50, 100), ("costly", 1, 10)])
     # 100 cheap iterations of 0.2 s and 10 costly ones of 3 s: 20 s and 30 s of work.
     with TrainingProgress("stage", runs, enabled=True, costs=[0.2, 3.0]) as progress:
         assert progress._bar is not None

@@ -169,14 +169,5 @@ def test_the_speed_loop_brings_the_progress_speed_to_u_ref() -> None:
 
 
 def test_a_negative_speed_gain_is_refused() -> None:
-    env = SleighEnv(params="high-speed", episode_seconds=10.0)
     with pytest.raises(ParameterError, match="speed_gain must be >= 0"):
-        track(
-            env,
-            _speed_scaled_gait(0.6),
-            Path.line(length=50.0),
-            SpeedSchedule.parse("0:1.0"),
-            sight_horizon=10.0,
-            max_seconds=10.0,
-            speed_gain=-0.1,
-        )
+        _late_progress_bias(-0.1)
