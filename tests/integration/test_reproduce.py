@@ -222,6 +222,11 @@ def test_the_baselines_stage_compares_every_controller(
     assert {"best", "final"} <= set(selection["scores"])
     assert summary["sb3"]["td3-s0"]["surrogate"]["env_steps"] == 200
     assert summary["sb3"]["sac-s0"]["fine-tuned"]["env_steps"] == 20
+    # stored relative to the output folder, so the folder can be moved or committed
+    surrogate = summary["sb3"]["td3-s0"]["surrogate"]["checkpoint"]
+    assert surrogate == "baselines/td3-s0/surrogate/checkpoints/final"
+    assert (out / surrogate / "weights.npz").is_file()
+    assert summary["grid"]["out"] == "baselines/grid"
     assert set(summary["grid"]["wins"]) == {"u1", "all"}
     text = (out / "report.md").read_text()
     assert "Controllers on one evaluation grid on the swimmer" in text

@@ -147,6 +147,9 @@ def baselines(context: Context) -> dict[str, Any]:
     ]
     context.log(f"[{STAGE}] {len(jobs)} SB3 runs ({budget.baseline_budget} baseline budget)")
     trained = context.executor.map(sb3_job, jobs)
+    for record in trained:  # relative to the output folder, so a moved folder stays readable
+        for run in record.values():
+            run["checkpoint"] = Path(run["checkpoint"]).relative_to(context.out).as_posix()
     summary["sb3"] = {
         f"{algorithm}-s{seed}": record
         for (algorithm, seed, *_), record in zip(jobs, trained, strict=True)
@@ -160,7 +163,7 @@ def baselines(context: Context) -> dict[str, Any]:
     controllers.append(gait)
     for (algorithm, seed, *_), record in zip(jobs, trained, strict=True):
         for stage_name, run in record.items():
-            policy = Policy.load(run["checkpoint"])
+            policy = Policy.load(context.out / run["checkpoint"])
             controllers.append(PolicyController(policy, f"{algorithm}-{stage_name}-s{seed}"))
     context.log(f"[{STAGE}] {len(controllers)} controllers on the swimmer's evaluation grid")
     summary["grid"] = run_grid_eval(
@@ -170,4 +173,5 @@ def baselines(context: Context) -> dict[str, Any]:
         directory / "grid",
         context.executor,
     )
+    summary["grid"]["out"] = Path(summary["grid"]["out"]).relative_to(context.out).as_posix()
     return summary
