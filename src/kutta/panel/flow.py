@@ -95,7 +95,7 @@ def wake_on_body(
     gammas = np.ascontiguousarray(circulations)
     centroid = body.contour.centroid
     velocity, potential = potentials.wake_field(
-        local, gammas, body.midpoints, centroid, body.far_radius
+        local, gammas, body.midpoints, centroid, body.far_radius, *body.groups
     )
     return velocity, potential
 
@@ -232,6 +232,7 @@ class UnsteadyFlow:
             body.options.core_radius,
             body.contour.centroid,
             body.far_radius,
+            body.panel_groups,
         )
         if not np.all(np.isfinite(rates)):
             raise SimulationError(f"step {self.steps + 1}: non-finite wake velocity")

@@ -66,28 +66,19 @@ def panel_velocity(
     return out
 
 
-@numba.njit(cache=True, fastmath=True, error_model="numpy")
-def body_velocity(
+@numba.njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _add_multipole(
+    coefficients: np.ndarray,
     nodes: np.ndarray,
     sigma: np.ndarray,
     gamma: np.ndarray,
-    points: np.ndarray,
-    center: np.ndarray,
-    far_radius: float,
-) -> np.ndarray:
-    """(P, 2) velocity induced by the body's panels at points (P, 2) off the body.
-
-    Panel j carries the constant source strength ``sigma[j]`` and the constant vortex
-    strength ``gamma[j]`` (both (N,) [BL/s]).
-
-    Points farther than ``far_radius`` from ``center`` use a multipole expansion of the
-    whole body (MULTIPOLE_TERMS terms; exact panel integrals of (zeta - center)^k);
-    nearer points sum the panels, each exact when close, by Gauss quadrature otherwise.
-    """
-    n = nodes.shape[0] - 1
-    z0 = complex(center[0], center[1])
-    coefficients = np.zeros(MULTIPOLE_TERMS, dtype=np.complex128)
-    for j in range(n):
+    first: int,
+    last: int,
+    z0: complex,
+) -> None:
+    """Add panels first..last - 1's multipole coefficients about z0 (exact panel integrals
+    of (zeta - z0)^k) to ``coefficients`` (MULTIPOLE_TERMS,)."""
+    for j in range(first, last):
         z1 = complex(nodes[j, 0], nodes[j, 1]) - z0
         z2 = complex(nodes[j + 1, 0], nodes[j + 1, 1]) - z0
         dz = z2 - z1
@@ -98,40 +89,88 @@ def body_velocity(
             coefficients[k] += weight * (p2 - p1) / (k + 1)
             p1 *= z1
             p2 *= z2
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _multipole_velocity(coefficients: np.ndarray, ex: float, ey: float) -> tuple[float, float]:
+    """(u, v) of a multipole expansion at offset (ex, ey) from its centre."""
+    inv = 1.0 / complex(ex, ey)
+    power = inv
+    conj_velocity = 0j
+    for m in range(MULTIPOLE_TERMS):
+        conj_velocity += coefficients[m] * power
+        power *= inv
+    return conj_velocity.real, -conj_velocity.imag
+
+
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def body_velocity(
+    nodes: np.ndarray,
+    sigma: np.ndarray,
+    gamma: np.ndarray,
+    points: np.ndarray,
+    center: np.ndarray,
+    far_radius: float,
+    starts: np.ndarray,
+    centres: np.ndarray,
+    group_far: np.ndarray,
+) -> np.ndarray:
+    """(P, 2) velocity induced by the body's panels at points (P, 2) off the body.
+
+    Panel j carries the constant source strength ``sigma[j]`` and the constant vortex
+    strength ``gamma[j]`` (both (N,) [BL/s]).
+
+    Points farther than ``far_radius`` from ``center`` use a multipole expansion of the
+    whole body (MULTIPOLE_TERMS terms; exact panel integrals of (zeta - center)^k). A
+    nearer point sees each group of panels (``starts``, ``centres``, ``group_far``: the
+    :class:`~kutta.panel.potentials.PointGroups` of the nodes, group g the panels
+    ``starts[g]:starts[g + 1]``) through the group's own multipole expansion when it is
+    farther than the group's far radius from its centre, and otherwise panel by panel,
+    each exact when close, by Gauss quadrature otherwise.
+    """
+    coefficients = np.zeros(MULTIPOLE_TERMS, dtype=np.complex128)
+    _add_multipole(
+        coefficients, nodes, sigma, gamma, 0, nodes.shape[0] - 1, complex(center[0], center[1])
+    )
+    groups = centres.shape[0]
+    group_coefficients = np.zeros((groups, MULTIPOLE_TERMS), dtype=np.complex128)
+    for g in range(groups):
+        z0 = complex(centres[g, 0], centres[g, 1])
+        _add_multipole(group_coefficients[g], nodes, sigma, gamma, starts[g], starts[g + 1], z0)
     out = np.empty_like(points)
     far2 = far_radius * far_radius
     for k in range(points.shape[0]):
         px, py = points[k, 0], points[k, 1]
         ex, ey = px - center[0], py - center[1]
         if ex * ex + ey * ey > far2:
-            inv = 1.0 / complex(ex, ey)
-            power = inv
-            conj_velocity = 0j
-            for m in range(MULTIPOLE_TERMS):
-                conj_velocity += coefficients[m] * power
-                power *= inv
-            out[k, 0] = conj_velocity.real
-            out[k, 1] = -conj_velocity.imag
+            out[k, 0], out[k, 1] = _multipole_velocity(coefficients, ex, ey)
             continue
         u = 0.0
         v = 0.0
-        for j in range(n):
-            x1, y1, x2, y2 = nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
-            mx, my = 0.5 * (x1 + x2), 0.5 * (y1 + y2)
-            dx, dy = x2 - x1, y2 - y1
-            len2 = dx * dx + dy * dy
-            rx, ry = px - mx, py - my
-            if rx * rx + ry * ry < GAUSS_DISTANCE * GAUSS_DISTANCE * len2:
-                du, dv = _panel_local(px, py, x1, y1, x2, y2, sigma[j], gamma[j])
+        for g in range(groups):
+            gx, gy = px - centres[g, 0], py - centres[g, 1]
+            if gx * gx + gy * gy > group_far[g] * group_far[g]:
+                du, dv = _multipole_velocity(group_coefficients[g], gx, gy)
                 u += du
                 v += dv
                 continue
-            half = 0.5 * math.sqrt(len2)
-            for g in (-_GAUSS, _GAUSS):
-                qx, qy = rx - g * dx, ry - g * dy
-                inv_r2 = half / (_TWO_PI * (qx * qx + qy * qy))
-                u += (sigma[j] * qx - gamma[j] * qy) * inv_r2
-                v += (sigma[j] * qy + gamma[j] * qx) * inv_r2
+            for j in range(starts[g], starts[g + 1]):
+                x1, y1, x2, y2 = nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
+                mx, my = 0.5 * (x1 + x2), 0.5 * (y1 + y2)
+                dx, dy = x2 - x1, y2 - y1
+                len2 = dx * dx + dy * dy
+                rx, ry = px - mx, py - my
+                if rx * rx + ry * ry < GAUSS_DISTANCE * GAUSS_DISTANCE * len2:
+                    du, dv = _panel_local(px, py, x1, y1, x2, y2, sigma[j], gamma[j])
+                    u += du
+                    v += dv
+                    continue
+                half = 0.5 * math.sqrt(len2)
+                for q in (-_GAUSS, _GAUSS):
+                    qx, qy = rx - q * dx, ry - q * dy
+                    inv_r2 = half / (_TWO_PI * (qx * qx + qy * qy))
+                    u += (sigma[j] * qx - gamma[j] * qy) * inv_r2
+                    v += (sigma[j] * qy + gamma[j] * qx) * inv_r2
         out[k, 0] = u
         out[k, 1] = v
     return out

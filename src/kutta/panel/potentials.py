@@ -19,7 +19,9 @@ only, so it is continuous on a body that the line leaves behind.
 
 from __future__ import annotations
 
+import itertools
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -147,6 +149,49 @@ def surface_derivative(values: np.ndarray, columns: np.ndarray, weights: np.ndar
 #: Terms of the local (Taylor) expansion of far wake vortices about the body's centroid:
 #: with the far radius at 2.5 body radii the truncation error is below 0.4^20 ~ 1e-8.
 LOCAL_TERMS = 20
+#: Consecutive control points per group of :func:`point_groups` (about 0.08 BL of surface
+#: at 200 panels on a foil of unit chord).
+GROUP_POINTS = 16
+
+
+class PointGroups(NamedTuple):
+    """Runs of consecutive points along a contour, for the group expansions of
+    :func:`wake_field`: (G + 1,) int64 ``starts`` (group g is ``starts[g]:starts[g + 1]``),
+    (G, 2) ``centres`` (the mean of each group's points) and (G,) ``far_radii`` (beyond
+    which a vortex is expanded about the group's centre: ``far_field`` times the group's
+    radius about its centre)."""
+
+    starts: np.ndarray
+    centres: np.ndarray
+    far_radii: np.ndarray
+
+
+def point_groups(points: np.ndarray, far_field: float, size: int = GROUP_POINTS) -> PointGroups:
+    """:class:`PointGroups` of ``points`` (P, 2) in runs of ``size`` (the last may be
+    shorter); ``far_field`` as :attr:`kutta.panel.solver.SolverOptions.far_field`."""
+    count = points.shape[0]
+    starts = np.append(np.arange(0, count, size), count).astype(np.int64)
+    centres = np.array([points[a:b].mean(axis=0) for a, b in itertools.pairwise(starts)])
+    radii = np.array(
+        [
+            np.max(np.hypot(*(points[a:b] - c).T))
+            for (a, b), c in zip(itertools.pairwise(starts), centres, strict=True)
+        ]
+    )
+    return PointGroups(starts, np.ascontiguousarray(centres), far_field * radii)
+
+
+def panel_groups(nodes: np.ndarray, far_field: float, size: int = GROUP_POINTS) -> PointGroups:
+    """:class:`PointGroups` of the panels between ``nodes`` (N + 1, 2), in runs of ``size``
+    panels: group g is panels ``starts[g]:starts[g + 1]``, its centre the mean of their
+    nodes and its radius the largest distance of those nodes from it (a panel lies in the
+    hull of its nodes)."""
+    count = nodes.shape[0] - 1
+    starts = np.append(np.arange(0, count, size), count).astype(np.int64)
+    runs = [nodes[a : b + 1] for a, b in itertools.pairwise(starts)]
+    centres = np.array([run.mean(axis=0) for run in runs])
+    radii = np.array([np.max(np.hypot(*(run - c).T)) for run, c in zip(runs, centres, strict=True)])
+    return PointGroups(starts, np.ascontiguousarray(centres), far_field * radii)
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -156,20 +201,34 @@ def wake_field(
     points: np.ndarray,
     center: np.ndarray,
     far_radius: float,
+    starts: np.ndarray,
+    centres: np.ndarray,
+    group_far: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Velocity (P, 2) and potential (P,) at points (P, 2) of point vortices (M, 2), no core.
 
-    Vortex k contributes the potential Gamma_k theta_k / (2 pi): near vortices with theta_k
-    the angle of the point seen from the vortex, measured from the direction towards
-    ``center`` (the body's centroid) and cut on the far side, so continuous on a convex body
-    the vortex lies outside of; vortices farther than ``far_radius`` from ``center`` through
-    a local expansion of their complex potential about ``center`` (LOCAL_TERMS terms). Each
-    vortex's potential is so defined up to a constant, which no force depends on.
+    Vortex k contributes the potential Gamma_k theta_k / (2 pi), theta_k the angle of the
+    point seen from the vortex, measured from the direction towards ``center`` (the body's
+    centroid) and cut on the far side, so continuous on a convex body the vortex lies
+    outside of. Each vortex's potential is so defined up to a constant, which no force
+    depends on. Vortices farther than ``far_radius`` from ``center`` are summed through a
+    local expansion of their complex potential about ``center`` (LOCAL_TERMS terms). A
+    nearer vortex is, for each group of points (``starts``, ``centres``, ``group_far``:
+    :class:`PointGroups`), expanded about the group's centre when farther from it than
+    the group's far radius, plus the angle of that centre seen from the vortex, measured
+    from the direction towards ``center`` (the same theta_k, to the expansion's
+    truncation, below 0.4^20 as the global one's); when that angle exceeds pi / 2 (a vortex
+    nearly between the two centres, where the angles' sum could leave (-pi, pi)) or the
+    vortex is nearer, the group's points sum it directly.
     """
     count = points.shape[0]
     velocity = np.zeros((count, 2))
     potential = np.zeros(count)
     coefficients = np.zeros(LOCAL_TERMS, dtype=np.complex128)
+    groups = centres.shape[0]
+    group_coefficients = np.zeros((groups, LOCAL_TERMS), dtype=np.complex128)
+    group_offsets = np.zeros(groups)
+    expanded = np.zeros(groups, dtype=np.bool_)
     far2 = far_radius * far_radius
     for k in range(positions.shape[0]):
         rx, ry = center[0] - positions[k, 0], center[1] - positions[k, 1]
@@ -183,22 +242,54 @@ def wake_field(
             continue
         norm = math.sqrt(rx * rx + ry * ry)
         rx, ry = rx / norm, ry / norm
-        for i in range(count):
-            dx, dy = points[i, 0] - positions[k, 0], points[i, 1] - positions[k, 1]
-            potential[i] += scaled * math.atan2(rx * dy - ry * dx, rx * dx + ry * dy)
-            factor = scaled / (dx * dx + dy * dy)
-            velocity[i, 0] -= factor * dy
-            velocity[i, 1] += factor * dx
+        for g in range(groups):
+            gx, gy = centres[g, 0] - positions[k, 0], centres[g, 1] - positions[k, 1]
+            if gx * gx + gy * gy > group_far[g] * group_far[g]:
+                offset = math.atan2(rx * gy - ry * gx, rx * gx + ry * gy)
+                if abs(offset) <= 0.5 * math.pi:
+                    group_offsets[g] += scaled * offset
+                    inverse = 1.0 / complex(-gx, -gy)
+                    power = inverse
+                    for term in range(LOCAL_TERMS):
+                        group_coefficients[g, term] += 1j * scaled * power / (term + 1)
+                        power *= inverse
+                    expanded[g] = True
+                    continue
+            for i in range(starts[g], starts[g + 1]):
+                dx, dy = points[i, 0] - positions[k, 0], points[i, 1] - positions[k, 1]
+                potential[i] += scaled * math.atan2(rx * dy - ry * dx, rx * dx + ry * dy)
+                factor = scaled / (dx * dx + dy * dy)
+                velocity[i, 0] -= factor * dy
+                velocity[i, 1] += factor * dx
+    for g in range(groups):
+        if not expanded[g]:
+            continue
+        for i in range(starts[g], starts[g + 1]):
+            value, slope = _local_series(
+                group_coefficients[g], points[i, 0] - centres[g, 0], points[i, 1] - centres[g, 1]
+            )
+            potential[i] += value.real + group_offsets[g]
+            velocity[i, 0] += slope.real
+            velocity[i, 1] -= slope.imag
     for i in range(count):
-        zeta = complex(points[i, 0] - center[0], points[i, 1] - center[1])
-        value = 0j
-        slope = 0j
-        power = 1.0 + 0j
-        for term in range(LOCAL_TERMS):
-            slope += (term + 1) * coefficients[term] * power
-            power *= zeta
-            value += coefficients[term] * power
+        value, slope = _local_series(
+            coefficients, points[i, 0] - center[0], points[i, 1] - center[1]
+        )
         potential[i] += value.real
         velocity[i, 0] += slope.real
         velocity[i, 1] -= slope.imag
     return velocity, potential
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _local_series(coefficients: np.ndarray, x: float, y: float) -> tuple[complex, complex]:
+    """sum_n c_n zeta^(n + 1) and its derivative at zeta = x + i y."""
+    zeta = complex(x, y)
+    value = 0j
+    slope = 0j
+    power = 1.0 + 0j
+    for term in range(LOCAL_TERMS):
+        slope += (term + 1) * coefficients[term] * power
+        power *= zeta
+        value += coefficients[term] * power
+    return value, slope

@@ -131,6 +131,10 @@ class BodySolver:
         self.motion_derivative = self.derivative(self.motion_potential)
         radius = float(np.max(np.hypot(*(c.nodes - c.centroid).T)))
         self.far_radius = self.options.far_field * radius
+        #: Groups of control points, each with its own expansion of near wake vortices.
+        self.groups = potentials.point_groups(self.midpoints, self.options.far_field)
+        #: Groups of panels, each with its own multipole expansion at near wake vortices.
+        self.panel_groups = potentials.panel_groups(self.nodes, self.options.far_field)
         #: (N, 2) and (N,) weights turning pressures into the force and moment on the body.
         self.weights_force = np.ascontiguousarray(-(c.lengths[:, None] * c.normals))
         self.weights_moment = np.ascontiguousarray(-(c.lengths * self.cross_normal))

@@ -12,6 +12,7 @@ import numpy as np
 from kutta.errors import SimulationError
 from kutta.frames import rotation, to_body, to_world
 from kutta.panel import kernels
+from kutta.panel.potentials import PointGroups
 
 #: Initial number of vortex slots; the storage doubles when full.
 _INITIAL_CAPACITY = 1024
@@ -111,18 +112,20 @@ def velocities(
     core_radius: float,
     center_body: np.ndarray,
     far_radius: float,
+    groups: PointGroups,
 ) -> np.ndarray:
     """(M, 2) world velocity [BL/s] of vortices (M, 2) world [BL] with circulations (M,):
     body panels + the vortices themselves + free stream.
 
     ``sigma`` and ``gamma`` (N,) are the body panels' source and vortex strengths [BL/s];
-    the body sits at ``position`` (2,) world with ``heading`` [rad].
+    the body sits at ``position`` (2,) world with ``heading`` [rad]; ``groups`` are its
+    panels' groups (:func:`~kutta.panel.potentials.panel_groups`).
     """
     if positions.shape[0] == 0:
         return np.zeros((0, 2))
     body_points = np.ascontiguousarray(to_body(positions, position, heading))
     from_body = kernels.body_velocity(
-        nodes_body, sigma, gamma, body_points, center_body, far_radius
+        nodes_body, sigma, gamma, body_points, center_body, far_radius, *groups
     )
     world = from_body @ rotation(heading).T
     world += kernels.vortex_self_velocity(

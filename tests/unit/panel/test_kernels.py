@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from kutta.panel import geometry, kernels
+from kutta.panel import geometry, kernels, potentials
 
 #: A panel seen from 100 panel lengths away equals a point singularity to (1/100)^2.
 POINT_LIMIT = 1e-4
@@ -39,12 +40,37 @@ def test_multipole_and_quadrature_match_the_exact_panel_sum() -> None:
     contour = geometry.naca_symmetric(0.18, 60)
     sigma = np.random.default_rng(3).normal(size=60)
     points = np.array([[3.0, 0.5], [-1.5, 1.0], [0.5, 0.4], [1.2, -0.05]])
+    groups = potentials.panel_groups(contour.nodes, 2.5)
     fast = kernels.body_velocity(
-        contour.nodes, sigma, np.full(60, 0.4), points, contour.centroid, 1.5
+        contour.nodes, sigma, np.full(60, 0.4), points, contour.centroid, 1.5, *groups
     )
     exact = sum(
         kernels.panel_velocity(points, contour.nodes[j], contour.nodes[j + 1], sigma[j], 0.4)
         for j in range(60)
+    )
+    np.testing.assert_allclose(fast, exact, atol=FAR_FIELD * np.max(np.abs(exact)))
+
+
+@pytest.mark.parametrize("thickness", [0.18, 0.01])
+def test_panel_groups_match_the_exact_panel_sum_near_the_body(thickness: float) -> None:
+    """Points within the body's far radius, where each group of panels is seen through its
+    own multipole when far from it: the exact sum of every panel, on the NACA 0018 and on
+    a plate of 1 % thickness."""
+    contour = geometry.naca_symmetric(thickness, 200)
+    rng = np.random.default_rng(5)
+    sigma, gamma = rng.normal(size=200), rng.normal(size=200)
+    angle = rng.uniform(0.0, 2.0 * np.pi, 200)
+    radius = rng.uniform(0.53, 1.2, 200)
+    points = contour.centroid + np.column_stack(
+        [radius * np.cos(angle), 0.4 * radius * np.sin(angle)]
+    )
+    groups = potentials.panel_groups(contour.nodes, 2.5)
+    fast = kernels.body_velocity(
+        contour.nodes, sigma, gamma, points, contour.centroid, 1e9, *groups
+    )
+    exact = sum(
+        kernels.panel_velocity(points, contour.nodes[j], contour.nodes[j + 1], sigma[j], gamma[j])
+        for j in range(200)
     )
     np.testing.assert_allclose(fast, exact, atol=FAR_FIELD * np.max(np.abs(exact)))
 

@@ -79,13 +79,27 @@ def test_surface_derivative_is_exact_for_parabolas_and_does_not_cross_the_edge()
     assert set(columns[-1]) == {17, 18, 19}
 
 
+#: The far expansions' truncation at 2.5 body (or group) radii: 0.4^20 / 0.6 ~ 2e-8.
+EXPANSION = 3e-8
+
+
+def _direct_groups(points: np.ndarray) -> potentials.PointGroups:
+    """Groups that never expand: every vortex summed point by point."""
+    groups = potentials.point_groups(points, 2.5)
+    return groups._replace(far_radii=np.full(groups.far_radii.shape, np.inf))
+
+
 def test_wake_field_local_expansion_agrees_with_the_direct_sum() -> None:
     contour = geometry.naca_symmetric(0.18, 60)
     rng = np.random.default_rng(0)
     vortices = np.vstack([rng.uniform(-6.0, 6.0, (200, 2)), [[1.05, 0.01], [1.3, -0.1]]])
     strengths = rng.normal(size=vortices.shape[0])
-    direct = potentials.wake_field(vortices, strengths, contour.midpoints, contour.centroid, 1e9)
-    local = potentials.wake_field(vortices, strengths, contour.midpoints, contour.centroid, 1.5)
+    points, centroid = contour.midpoints, contour.centroid
+    direct = potentials.wake_field(
+        vortices, strengths, points, centroid, 1e9, *_direct_groups(points)
+    )
+    groups = potentials.point_groups(points, 2.5)  # the solver's default
+    local = potentials.wake_field(vortices, strengths, points, centroid, 1.5, *groups)
     scale = float(np.max(np.abs(direct[0])))
     np.testing.assert_allclose(local[0], direct[0], atol=1e-8 * scale)
     offset = local[1] - direct[1]
@@ -99,6 +113,32 @@ def test_wake_field_local_expansion_agrees_with_the_direct_sum() -> None:
         0.5 * (along[1:] + along[:-1]) * np.linalg.norm(np.diff(contour.midpoints, axis=0), axis=1)
     )
     np.testing.assert_allclose(steps[10:20], mid[10:20], rtol=2e-2)
+
+
+@pytest.mark.parametrize("thickness", [0.18, 0.01])
+def test_group_expansions_of_near_vortices_agree_with_the_direct_sum(thickness: float) -> None:
+    """Vortices near the body, where the group expansions act: the same velocity and the
+    same potential (no 2 pi jump of any vortex's angle), on the NACA 0018 and on a plate
+    of 1 % thickness with vortices just above its chord between the groups' centres and the
+    centroid (where the two angles of a group expansion add up to nearly pi)."""
+    contour = geometry.naca_symmetric(thickness, 200)
+    points, centroid = contour.midpoints, contour.centroid
+    rng = np.random.default_rng(1)
+    angle = rng.uniform(0.0, 2.0 * np.pi, 300)
+    radius = rng.uniform(0.52, 1.2, 300)  # the chord runs over [-0.5, 0.5] about the centroid
+    ring = centroid + np.column_stack([radius * np.cos(angle), 0.3 * radius * np.sin(angle)])
+    above = np.column_stack([rng.uniform(-0.45, 0.45, 60), rng.uniform(0.03, 0.2, 60)])
+    vortices = np.vstack([ring, above, above * [1.0, -1.0]])
+    strengths = rng.normal(size=vortices.shape[0])
+    direct = potentials.wake_field(
+        vortices, strengths, points, centroid, 1e9, *_direct_groups(points)
+    )
+    groups = potentials.point_groups(points, 2.5)
+    grouped = potentials.wake_field(vortices, strengths, points, centroid, 1e9, *groups)
+    scale = float(np.max(np.abs(direct[0])))
+    np.testing.assert_allclose(grouped[0], direct[0], atol=EXPANSION * scale)
+    potential_scale = float(np.sum(np.abs(strengths))) / (2.0 * np.pi)
+    np.testing.assert_allclose(grouped[1], direct[1], atol=EXPANSION * potential_scale)
 
 
 def test_fixed_order_inverse_matches_numpy() -> None:
