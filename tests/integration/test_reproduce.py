@@ -165,8 +165,10 @@ def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one
     assert set(summary["grid"]["controllers"]) == {
         "improved-low-s0",
         "improved-transfer-low-s0",
+        "improved-transfer-low-s0 + speed loop 0.05/s",
         "transfer-low-s0",
     }
+    assert summary["speed_gain"] == 0.05
     for name, stage in (
         ("improved-low-s0", "surrogate-dpg"),
         ("improved-transfer-low-s0", "transfer"),
@@ -179,6 +181,8 @@ def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one
     )
     text = (out / "report.md").read_text()
     assert "kutta's improved controller on the swimmer's grid" in text
+    assert "| improved-transfer-low-s0 + speed loop 0.05/s | " in text
+    assert "At constant heading, the steady speed error" in text
     assert "| the paper's pipeline (fig3, surrogate, swimmer) |" in text
 
 

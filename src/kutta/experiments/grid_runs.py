@@ -122,6 +122,16 @@ def load_controllers(
     return controllers
 
 
+#: The fields of each case that :func:`run_grid_eval`'s summary keeps.
+CASE_FIELDS = (
+    "u_target",
+    "heading_step_deg",
+    "reward_per_step",
+    "relative_speed_error",
+    "heading_error",
+)
+
+
 def run_grid_eval(
     controllers: Sequence[Controller],
     spec: EnvironmentSpec,
@@ -145,6 +155,10 @@ def run_grid_eval(
             }
             for r in results
         },
+    }
+    summary["cases"] = {  # each case's row, without the aggregate
+        r.controller: {row["case"]: {k: row[k] for k in CASE_FIELDS} for row in r.to_rows()[:-1]}
+        for r in results
     }
     if len(results) > 1:
         wins = win_table(results)

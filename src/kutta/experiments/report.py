@@ -318,6 +318,13 @@ def _improved_section(record: dict[str, Any]) -> list[str]:
     summary = record["summary"]
     grid = summary["grid"]
     weights = ", ".join(f"{k} = {v:g}" for k, v in summary["reward"].items())
+    loop = summary.get("speed_gain")
+    looped = (
+        f" The rows `+ speed loop {loop:g}/s` put the constant-heading speed loop around the "
+        "fine-tuned improved policies (deviations 48)."
+        if loop
+        else ""
+    )
     lines = [
         "",
         "## kutta's improved controller on the swimmer's grid (beyond the paper)",
@@ -325,11 +332,48 @@ def _improved_section(record: dict[str, Any]) -> list[str]:
         f"Stage wall time {record['seconds']:.0f} s (not part of the pipeline's). The "
         f"pipeline's surrogate and transfer runs with the reward {weights} (deviations 45); "
         f"{grid['episodes_per_controller']} episodes per controller, scored with the paper's "
-        "eq. (13) weights whatever the training reward.",
+        f"eq. (13) weights whatever the training reward.{looped}",
         "",
         *_GRID_HEADER,
     ]
-    return lines + _grid_rows(grid)
+    return lines + _grid_rows(grid) + _target_rows(grid)
+
+
+def _target_rows(grid: dict[str, Any]) -> list[str]:
+    """Per constant-heading target: each controller's steady speed error and mean
+    abs(theta_e), the two numbers the improved controller's bars are on."""
+    cases = grid.get("cases")
+    if not cases:  # a summary written before the cases were kept
+        return []
+    targets = sorted(
+        {
+            (row["u_target"], case)
+            for per_case in cases.values()
+            for case, row in per_case.items()
+            if row["u_target"] is not None and not row["heading_step_deg"]
+        }
+    )
+    if not targets:
+        return []
+    lines = [
+        "",
+        "At constant heading, the steady speed error (u - u_t) / u_t and the mean abs(theta_e) "
+        "[rad], per target:",
+        "",
+        "| controller | " + " | ".join(f"u_t = {u:g}" for u, _ in targets) + " |",
+        "|---|" + "---|" * len(targets),
+    ]
+    for name, per_case in cases.items():
+        cells = []
+        for _, case in targets:
+            row = per_case.get(case)
+            if row is None or row["relative_speed_error"] is None:
+                cells.append("-")
+            else:
+                error = 100 * row["relative_speed_error"]
+                cells.append(f"{error:+.1f} % / {_fmt(row['heading_error'])}")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _baselines_section(record: dict[str, Any]) -> list[str]:

@@ -391,6 +391,9 @@ def fig9(context: Context) -> dict[str, Any]:
 #: ablation chose (docs/rl.md, "kutta's improved controller"; the same as
 #: ``configs/improved-surrogate-dpg.toml``).
 IMPROVED_REWARD = {"speed_undershoot": 2.0, "heading_squared": 1.0, "heading_absolute": 0.2}
+#: Gain k [1/s] of the constant-heading speed loop the improved stage also puts around its
+#: fine-tuned policies on the grid (deviations 48; docs/rl.md measured 0.02-0.1 alike).
+IMPROVED_SPEED_GAIN = 0.05
 
 
 def _improved(config: TrainConfig) -> TrainConfig:
@@ -425,7 +428,7 @@ def improved(context: Context) -> dict[str, Any]:
     with :data:`IMPROVED_REWARD`, then on the swimmer's evaluation grid beside the
     pipeline's fine-tuned policies (every one scored with the paper's eq. 13 weights)."""
     from kutta.envs.spec import EnvironmentSpec
-    from kutta.experiments.controller_grid import PolicyController
+    from kutta.experiments.controller_grid import PolicyController, SpeedLoopController
     from kutta.experiments.grid_runs import run_grid_eval
     from kutta.policy import Policy
 
@@ -436,21 +439,32 @@ def improved(context: Context) -> dict[str, Any]:
     for seed in range(context.budget.seeds):
         name = runs.run_name(runs.transfer_family("low"), seed)
         candidates[name] = context.out / runs.SWIMMER_STAGE / name
-    controllers = [
+    controllers: list[Any] = [
         PolicyController(Policy.load(runs.best_checkpoint(run)), name)
         for name, run in candidates.items()
         if runs.best_checkpoint(run).exists()
     ]
+    spec = EnvironmentSpec.swimmer()
+    controllers += [  # the fine-tuned improved policies with the speed loop around them
+        SpeedLoopController(controller, IMPROVED_SPEED_GAIN, spec.dt)
+        for controller in list(controllers)
+        if controller.name.startswith(runs.IMPROVED_TRANSFER)
+    ]
     context.log(f"[{runs.IMPROVED_STAGE}] {len(controllers)} controllers on the swimmer's grid")
     grid = run_grid_eval(
         controllers,
-        EnvironmentSpec.swimmer(),
+        spec,
         context.budget.grid(),
         directory / "grid",
         context.executor,
     )
     grid["out"] = Path(grid["out"]).relative_to(context.out).as_posix()  # as the run_dirs
-    return {"reward": dict(IMPROVED_REWARD), "runs": trained, "grid": grid}
+    return {
+        "reward": dict(IMPROVED_REWARD),
+        "speed_gain": IMPROVED_SPEED_GAIN,
+        "runs": trained,
+        "grid": grid,
+    }
 
 
 #: The stages in the order they run, each with the function that runs it.

@@ -289,6 +289,30 @@ def test_results_are_written_as_csv_and_strict_json(
     assert len((tmp_path / "out" / "episodes.csv").read_text().splitlines()) == 1 + 2 * 2
 
 
+def test_the_grid_summary_keeps_each_case_and_the_report_tabulates_the_targets(
+    sleigh: EnvironmentSpec, tmp_path: Path
+) -> None:
+    from kutta.experiments.grid_runs import run_grid_eval
+    from kutta.experiments.report import _target_rows
+
+    controllers = [Constant(0.0, "zero"), Square(2.0, "half")]
+    summary = run_grid_eval(controllers, sleigh, AT_REST, tmp_path / "out")
+    half = evaluate_grid(Square(2.0, "half"), sleigh, AT_REST)
+    for row in half.to_rows()[:-1]:
+        kept = summary["cases"]["half"][row["case"]]
+        assert kept == {k: row[k] for k in kept}
+    assert set(summary["cases"]["zero"]) == {case.name for case in AT_REST.cases}
+    json.dumps(summary, allow_nan=False)  # JSON-ready
+    table = _target_rows(summary)
+    # one column, the constant-heading target; the heading step is not a target column
+    assert table[3] == "| controller | u_t = 1 |"
+    row = summary["cases"]["zero"]["u1"]
+    error = 100 * row["relative_speed_error"]
+    assert table[5] == f"| zero | {error:+.1f} % / {row['heading_error']:.3g} |"
+    assert len(table) == 7
+    assert _target_rows({"controllers": {}}) == []  # an older summary, without cases
+
+
 def test_select_best_picks_the_highest_mean_reward(sleigh: EnvironmentSpec, tmp_path: Path) -> None:
     zero_actor = {k: np.zeros_like(v) for k, v in Actor().numpy_state().items()}
     save_checkpoint(tmp_path / "zero", Checkpoint({"actor": zero_actor}, {}))
