@@ -183,6 +183,16 @@ def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one
     assert "kutta's improved controller on the swimmer's grid" in text
     assert "| improved-transfer-low-s0 + speed loop 0.05/s | " in text
     assert "At constant heading, the steady speed error" in text
+    from kutta.experiments.track_checkpoint import TRACKING_PATHS
+
+    for gain in ("k=0", "k=0.05"):
+        assert set(summary["tracks"][gain]) == set(TRACKING_PATHS)
+        for name in TRACKING_PATHS:
+            metrics = summary["tracks"][gain][name]["s0"]
+            assert metrics["mean_cross_track"] >= 0.0
+            assert (out / "improved" / "tracks" / gain.replace("=", "") / "s0" / name).is_dir()
+    assert summary["tracks"]["k=0.05"]["line"]["s0"]["speed_gain"] == 0.05
+    assert "| 0.05 | figure-eight | " in text
     assert "| the paper's pipeline (fig3, surrogate, swimmer) |" in text
 
 

@@ -336,7 +336,45 @@ def _improved_section(record: dict[str, Any]) -> list[str]:
         "",
         *_GRID_HEADER,
     ]
-    return lines + _grid_rows(grid) + _target_rows(grid)
+    return lines + _grid_rows(grid) + _target_rows(grid) + _improved_track_rows(summary)
+
+
+def _reference_speed(metrics: dict[str, Any]) -> float:
+    """The mean u_ref of a tracking run: its mean progress speed minus that speed's bias."""
+    return float(metrics["mean_progress_speed"] - metrics["mean_progress_speed_bias"])
+
+
+def _improved_track_rows(summary: dict[str, Any]) -> list[str]:
+    """The improved policies' path tracking, per speed gain and path: the pursuit floor,
+    the cross-track error above it and the progress speed against u_ref, over the seeds."""
+    tracks = summary.get("tracks")
+    if not tracks:
+        return []
+    lines = [
+        "",
+        "Path tracking on the swimmer by the fine-tuned improved policies (pure pursuit, "
+        "d = 10 BL), without (k = 0, the paper's tracker) and with the speed loop "
+        "(deviations 47): the ideal pursuer's mean cross-track error (the floor), the "
+        "policies' mean cross-track error above it and their progress speed along the path "
+        "against u_ref, median [range] over the seeds:",
+        "",
+        "| k [1/s] | path | floor [BL] | above the floor [BL] | progress vs u_ref |",
+        "|---|---|---|---|---|",
+    ]
+    for gain, per_path in tracks.items():
+        for name, per_seed in per_path.items():
+            metrics = list(per_seed.values())
+            floor = _spread([m["ideal_mean_cross_track"] for m in metrics], spec=".2f")
+            above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in metrics]
+            progress = [  # u_ref = progress - its bias
+                100 * (m["mean_progress_speed"] / m_ref - 1.0)
+                for m, m_ref in zip(metrics, map(_reference_speed, metrics), strict=True)
+            ]
+            lines.append(
+                f"| {gain.removeprefix('k=')} | {name} | {floor} | {_spread(above, spec='+.2f')} "
+                f"| {_spread(progress, ' %', spec='+.1f')} |"
+            )
+    return lines
 
 
 def _target_rows(grid: dict[str, Any]) -> list[str]:

@@ -348,13 +348,13 @@ def fig678(context: Context) -> dict[str, Any]:
     return summary
 
 
-def _track_case(case: tuple[str, str, str, float]) -> dict[str, Any]:
-    """One fig9 track, ``(checkpoint, path, out, max_seconds)``: its metrics (picklable, for
-    the executor's workers)."""
+def _track_case(case: tuple[str, str, str, float, float]) -> dict[str, Any]:
+    """One track on the swimmer, ``(checkpoint, path, out, max_seconds, speed_gain)``: its
+    metrics (picklable, for the executor's workers)."""
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
-    checkpoint, name, out, seconds = case
-    settings = TrackingSettings("swimmer", max_seconds=seconds)
+    checkpoint, name, out, seconds, gain = case
+    settings = TrackingSettings("swimmer", max_seconds=seconds, speed_gain=gain)
     metrics: dict[str, Any] = track_to_directory(checkpoint, name, out, settings=settings)
     return metrics
 
@@ -377,7 +377,7 @@ def fig9(context: Context) -> dict[str, Any]:
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
         out = directory / name if seed == 0 else directory / f"s{seed}" / name
         cases.append(
-            (str(runs.best_checkpoint(run)), name, str(out), context.budget.tracking_seconds)
+            (str(runs.best_checkpoint(run)), name, str(out), context.budget.tracking_seconds, 0.0)
         )
     with context.counter("[fig9] paths", len(cases)) as done:
         records = context.executor.map_scheduled(_track_case, cases, on_done=done)
@@ -464,7 +464,35 @@ def improved(context: Context) -> dict[str, Any]:
         "speed_gain": IMPROVED_SPEED_GAIN,
         "runs": trained,
         "grid": grid,
+        "tracks": _improved_tracks(context, directory),
     }
+
+
+def _improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
+    """Every fine-tuned improved policy on every built-in path (the paper's three, the square
+    and the figure-eight), without the speed loop (k = 0, the paper's tracker) and with it
+    (:data:`IMPROVED_SPEED_GAIN`), into ``tracks/kK/sSEED/PATH``. Returns
+    ``{"k=K": {path: {"sSEED": metrics}}}``."""
+    from kutta.experiments.track_checkpoint import TRACKING_PATHS
+
+    planned = [
+        (gain, seed, name)
+        for gain in (0.0, IMPROVED_SPEED_GAIN)
+        for seed in range(context.budget.seeds)
+        for name in TRACKING_PATHS
+    ]
+    cases: list[tuple[str, str, str, float, float]] = []
+    summary: dict[str, dict[str, dict[str, Any]]] = {}
+    for gain, seed, name in planned:
+        run = directory / runs.run_name(runs.IMPROVED_TRANSFER, seed)
+        out = directory / "tracks" / f"k{gain:g}" / f"s{seed}" / name
+        seconds = context.budget.tracking_seconds
+        cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, gain))
+    with context.counter(f"[{runs.IMPROVED_STAGE}] paths", len(cases)) as done:
+        records = context.executor.map_scheduled(_track_case, cases, on_done=done)
+    for (gain, seed, name), record in zip(planned, records, strict=True):
+        summary.setdefault(f"k={gain:g}", {}).setdefault(name, {})[f"s{seed}"] = record["metrics"]
+    return summary
 
 
 #: The stages in the order they run, each with the function that runs it.
