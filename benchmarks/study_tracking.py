@@ -1,5 +1,7 @@
 """Path tracking of published policies on the swimmer, with and without the speed loop.
 
+``--heading-gain k_h`` adds the tracker's heading trim (deviations 49) to every run.
+
 For each policy folder given (e.g. ``policies/full/improved-transfer-low-s0``), each of the
 five built-in paths (default speeds) and each speed gain, runs ``kutta track`` on the
 swimmer for ``--max-seconds`` and prints, per path, the median [range] over the policies of
@@ -29,12 +31,14 @@ from _machine import describe
 from kutta.experiments.track_checkpoint import TRACKING_PATHS, TrackingSettings, track_to_directory
 
 
-def run(case: tuple[str, str, float, float, str]) -> dict[str, float]:
+def run(case: tuple[str, str, float, float, str, float]) -> dict[str, float]:
     """One tracking run; its metrics (read back when it finished earlier)."""
-    policy, path, gain, seconds, out = case
+    policy, path, gain, seconds, out, heading_gain = case
     metrics_file = Path(out) / "metrics.json"
     if not metrics_file.is_file():
-        settings = TrackingSettings("swimmer", max_seconds=seconds, speed_gain=gain)
+        settings = TrackingSettings(
+            "swimmer", max_seconds=seconds, speed_gain=gain, heading_gain=heading_gain
+        )
         track_to_directory(policy, path, Path(out), None, settings)
     metrics: dict[str, float] = json.loads(metrics_file.read_text())["metrics"]
     return metrics
@@ -50,18 +54,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("policies", nargs="+", type=Path)
     parser.add_argument("--gains", nargs="+", type=float, default=[0.0, 0.1])
+    parser.add_argument("--heading-gain", type=float, default=0.0)
     parser.add_argument("--max-seconds", type=float, default=300.0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("runs/tracking-study"))
     args = parser.parse_args()
     paths = list(TRACKING_PATHS)
+    trim = f"-h{args.heading_gain:g}" if args.heading_gain > 0 else ""
     cases = [
         (
             str(policy),
             path,
             gain,
             args.max_seconds,
-            str(args.out / f"k{gain:g}" / policy.name / path),
+            str(args.out / f"k{gain:g}{trim}" / policy.name / path),
+            args.heading_gain,
         )
         for gain in args.gains
         for policy in args.policies
@@ -73,13 +80,17 @@ def main() -> None:
         results = list(pool.map(run, cases))
     elapsed = time.perf_counter() - started
     print(f"{len(cases)} runs of up to {args.max_seconds:g} s in {elapsed:.0f} s")
-    print("| k [1/s] | path | above the floor [BL] | progress vs u_ref | mean boost [BL/s] |")
+    print(f"heading gain k_h = {args.heading_gain:g} / s")
+    print(
+        "| k [1/s] | path | above the floor [BL] (each policy) | progress vs u_ref "
+        "| mean boost [BL/s] |"
+    )
     print("|---|---|---|---|---|")
     for gain in args.gains:
         for path in paths:
             chosen = [
                 m
-                for (_, p, g, _, _), m in zip(cases, results, strict=True)
+                for (_, p, g, *_), m in zip(cases, results, strict=True)
                 if p == path and g == gain
             ]
             above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in chosen]
@@ -90,8 +101,9 @@ def main() -> None:
                 for m in chosen
             ]
             boost = [m.get("mean_speed_boost", 0.0) for m in chosen]
+            each = " / ".join(f"{a:+.2f}" for a in above)
             print(
-                f"| {gain:g} | {path} | {summary(above)} | {summary(progress, True)} | "
+                f"| {gain:g} | {path} | {summary(above)} ({each}) | {summary(progress, True)} | "
                 f"{float(np.median(boost)):.2f} |"
             )
 

@@ -104,8 +104,11 @@ def test_text_summary_without_json(checkpoint: Path, tmp_path: Path) -> None:
     assert "along the path" in result.stdout
 
 
-#: A sight horizon, a progress window and a speed gain other than the defaults.
-CHANGED = ["--sight-horizon", "6", "--progress-window", "4", "--speed-gain", "0.1", "--json"]
+#: A sight horizon, a progress window, a speed gain and a heading gain other than the defaults.
+CHANGED = [
+    *("--sight-horizon", "6", "--progress-window", "4", "--speed-gain", "0.1"),
+    *("--heading-gain", "0.05", "--json"),
+]
 
 
 def test_the_sight_horizon_and_progress_window_are_reported(
@@ -123,6 +126,8 @@ def test_the_sight_horizon_and_progress_window_are_reported(
     assert report["progress_window"] == 4.0
     assert report["speed_gain"] == report["metrics"]["speed_gain"] == 0.1
     assert "mean_speed_boost" in report["metrics"]
+    assert report["heading_gain"] == report["metrics"]["heading_gain"] == 0.05
+    assert "mean_heading_trim" in report["metrics"]
 
 
 @pytest.mark.parametrize(
@@ -138,6 +143,7 @@ def test_the_sight_horizon_and_progress_window_are_reported(
         (["--progress-window", "0"], "--progress-window must be > 0"),
         (["--progress-window", "0.1"], "--progress-window must be at least two control"),
         (["--speed-gain", "-1"], "--speed-gain must be >= 0"),
+        (["--heading-gain", "-1"], "--heading-gain must be >= 0"),
         (["--path", "octagon"], "allowed: line, sinusoid, circle, square, figure-eight"),
         (["--checkpoint-missing"], "does not exist"),
     ],

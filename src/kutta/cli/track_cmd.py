@@ -14,6 +14,11 @@ _PATH_HELP = (
     "line, sinusoid, circle (sized like the paper's Fig. 9), square, figure-eight (beyond "
     "the paper; docs/tracking.md) or a CSV file of x,y points in BL."
 )
+_HEADING_GAIN_HELP = (
+    "Gain k_h [1/s] of the heading trim (beyond the paper, deviations 49): the policy is given "
+    "theta_t + c, c integrating k_h (theta_t - theta) within +-0.5 rad; 0 (the default) is the "
+    "paper's theta_t."
+)
 _WINDOW_HELP = (
     "Window in seconds over which the speed along the path (progress speed) is measured; "
     "at least two control steps."
@@ -54,6 +59,7 @@ def track(
     seed: Annotated[int, typer.Option(help="Seed of the environment's reset.")] = 0,
     progress_window: Annotated[float, typer.Option(help=_WINDOW_HELP)] = 10.0,
     speed_gain: Annotated[float, typer.Option(help=_SPEED_GAIN_HELP)] = 0.0,
+    heading_gain: Annotated[float, typer.Option(help=_HEADING_GAIN_HELP)] = 0.0,
     json_output: Annotated[
         bool, typer.Option("--json", help="Print metrics.json on stdout.")
     ] = False,
@@ -66,7 +72,9 @@ def track(
     heading: what pure pursuit's geometry itself costs), the body-frame speed error and the
     progress-speed error (speed along the path) [BL/s], path completed, and d. With
     --speed-gain k > 0 the policy is given u_ref plus the integral of the progress it lags
-    behind (beyond the paper, which gives it u_ref).
+    behind (beyond the paper, which gives it u_ref); with --heading-gain k_h > 0 it is
+    given the pursuer's heading plus the integral of the heading error it holds (a trim
+    that removes a steady heading bias and the lateral offset d times it brings).
     """
     from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
@@ -80,6 +88,7 @@ def track(
         seed,
         progress_window=progress_window,
         speed_gain=speed_gain,
+        heading_gain=heading_gain,
     )
     report = track_to_directory(checkpoint, path, out, speeds, settings)
     typer.echo(f"kutta: tracking on {describe_line(report['environment'])}", err=True)

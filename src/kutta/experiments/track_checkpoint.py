@@ -68,6 +68,8 @@ class TrackingSettings:
             steps: checked by the run, which knows dt).
         speed_gain: the speed loop's gain k [1/s], >= 0
             (:mod:`kutta.experiments.tracking_run`; 0: the paper's u_t = u_ref).
+        heading_gain: the heading trim's gain k_h [1/s], >= 0 (the same module; 0: the
+            paper's theta_t, the pursuer's heading).
     """
 
     backend: str | None = None
@@ -78,6 +80,7 @@ class TrackingSettings:
     swimmer_options: Mapping[str, Any] = field(default_factory=dict)
     progress_window: float = PROGRESS_SPEED_WINDOW
     speed_gain: float = 0.0
+    heading_gain: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -88,6 +91,9 @@ class TrackingSettings:
             self, "progress_window", checks.positive("--progress-window", self.progress_window)
         )
         object.__setattr__(self, "speed_gain", checks.non_negative("--speed-gain", self.speed_gain))
+        object.__setattr__(
+            self, "heading_gain", checks.non_negative("--heading-gain", self.heading_gain)
+        )
         if self.backend is not None and self.backend not in TRACKING_BACKENDS:
             raise ParameterError(
                 f"--backend must be one of {', '.join(TRACKING_BACKENDS)}, got {self.backend!r}"
@@ -258,7 +264,16 @@ def track_checkpoint(
         settings.progress_window,
     )
     result = track(
-        env, policy, path, schedule, horizon, seconds, settings.seed, window, settings.speed_gain
+        env,
+        policy,
+        path,
+        schedule,
+        horizon,
+        seconds,
+        settings.seed,
+        window,
+        settings.speed_gain,
+        settings.heading_gain,
     )
     env.close()
     raw = np.array(policy.raw_outputs[: result.t.size], dtype=np.float64)
@@ -391,6 +406,7 @@ def track_to_directory(
         "sight_horizon": settings.sight_horizon,
         "progress_window": settings.progress_window,
         "speed_gain": settings.speed_gain,
+        "heading_gain": settings.heading_gain,
         "max_seconds": settings.max_seconds,
         "seed": settings.seed,
         **({"sleigh_params": settings.sleigh_params} if settings.sleigh_params else {}),

@@ -15,6 +15,15 @@ heading with every stroke, and a policy trained on eq. 13 undershoots u_t), so w
 progress the body lags behind the reference: b += k (u_ref dt - (s_k - s_(k-1))), s the
 body's closest arc length, b kept within [-u_ref / 2, u_ref] (and u_t within the
 environment's range). k = 0 (the default) is the paper's loop.
+
+**Heading trim (beyond the paper).** A trained policy can hold a steady heading bias: at a
+constant theta_t its mean heading is theta_t - beta for some small beta (0.01-0.06 rad
+measured). Pure pursuit turns that into a lateral offset of about d beta on a line. With
+``heading_gain`` k_h > 0 [1/s] the policy is given theta_t + c instead, c integrating the
+heading error the body holds against the pursuer's own target: c += k_h wrap(theta_t -
+theta) dt, kept within +-:data:`~kutta.experiments.speed_loop.HEADING_TRIM_LIMIT`. In
+steady state c = beta and the body's mean heading is the pursuer's. k_h = 0 (the default)
+is the paper's loop.
 """
 
 from __future__ import annotations
@@ -28,7 +37,8 @@ import numpy as np
 from kutta import checks
 from kutta.envs.swimming_env import SwimmingEnv
 from kutta.errors import ParameterError
-from kutta.experiments.speed_loop import speed_loop_boost, speed_loop_target
+from kutta.experiments.speed_loop import heading_trim, speed_loop_boost, speed_loop_target
+from kutta.frames import wrap_angle
 from kutta.tracking import (
     PROGRESS_SPEED_WINDOW,
     PROGRESS_WINDOW,
@@ -105,7 +115,9 @@ class TrackingResult:
         progress speed's window [s]; ideal: the ideal pursuer's run on the same path,
         schedule, d and dt (the pursuit-geometry floor), or None; u_target: (T,) the
         target speed the policy was given during step k (u_ref plus the speed loop's
-        boost), or None: u_ref; speed_gain: the speed loop's k [1/s] (0: none, the paper's).
+        boost), or None: u_ref; speed_gain: the speed loop's k [1/s] (0: none, the paper's);
+        heading_trim: (T,) the heading trim c added to theta_target during step k [rad], or
+        None: none; heading_gain: the heading trim's k_h [1/s] (0: none, the paper's).
     """
 
     t: np.ndarray
@@ -126,6 +138,8 @@ class TrackingResult:
     ideal: IdealPursuit | None = None
     u_target: np.ndarray | None = None
     speed_gain: float = 0.0
+    heading_trim: np.ndarray | None = None
+    heading_gain: float = 0.0
 
     def progress_speed(self) -> ProgressSpeed | None:
         """The progress speed and the window-averaged u_ref (None without ``progress``)."""
@@ -141,6 +155,8 @@ class TrackingResult:
           u the body-frame speed; ``fraction_completed``; ``duration`` [s];
         * ``sight_horizon`` d [BL] when recorded; ``speed_gain`` k [1/s] and, with the
           speed loop's targets, ``mean_speed_boost`` = mean (u_t - u_ref) [BL/s];
+          ``heading_gain`` k_h [1/s] and, with a recorded trim, ``mean_heading_trim``
+          [rad];
         * with ``progress``: ``mean_progress_speed``, ``mean_progress_speed_error``,
           ``mean_progress_speed_bias`` [BL/s] and ``progress_window`` [s]
           (:class:`~kutta.tracking.ProgressSpeed`);
@@ -160,6 +176,9 @@ class TrackingResult:
         metrics["speed_gain"] = self.speed_gain
         if self.u_target is not None:
             metrics["mean_speed_boost"] = float(np.mean(self.u_target - self.u_reference))
+        metrics["heading_gain"] = self.heading_gain
+        if self.heading_trim is not None:
+            metrics["mean_heading_trim"] = float(np.mean(self.heading_trim))
         speed = self.progress_speed()
         if speed is not None:
             metrics.update(speed.metrics())
@@ -178,6 +197,7 @@ def track(
     seed: int = 0,
     progress_window: float = PROGRESS_SPEED_WINDOW,
     speed_gain: float = 0.0,
+    heading_gain: float = 0.0,
 ) -> TrackingResult:
     """Track ``path`` with ``policy`` in ``env`` until the path ends or ``max_seconds``.
 
@@ -185,11 +205,13 @@ def track(
     ``env`` must allow episodes of at least ``max_seconds`` (``episode_seconds``). The
     result holds the body's progress (speed measured over ``progress_window`` [s], at least
     two control steps) and the ideal pursuer's run on the same path, schedule, d and dt.
-    ``speed_gain`` > 0 closes the speed loop of the module docstring.
+    ``speed_gain`` > 0 closes the speed loop of the module docstring, ``heading_gain`` > 0
+    its heading trim.
     """
     max_seconds = checks.positive("max_seconds", max_seconds)
     window = validate_progress_window(progress_window, env.config.dt)
     gain = checks.non_negative("speed_gain", speed_gain)
+    trim_gain = checks.non_negative("heading_gain", heading_gain)
     dt = env.config.dt
     if env.config.episode_seconds + 1e-9 < max_seconds:
         raise ParameterError(
@@ -210,15 +232,20 @@ def track(
     rows: list[list[float]] = []
     indices: list[int] = []
     steps = round(max_seconds / dt)
-    boost, arc = 0.0, 0.0
+    boost, arc, trim = 0.0, 0.0, 0.0
+    trims: list[float] = []
     for _ in range(steps):
         target = pursuer.target_heading(info["x"], info["y"])
         indices.append(pursuer.target_index)
         reference = schedule.at(info["time"])
         commanded = float(speed_loop_target(reference, boost))
-        observation = env.set_targets(u_target=commanded, theta_target=target)
+        heading = wrap_angle(target + trim) if trim_gain > 0.0 else target
+        observation = env.set_targets(u_target=commanded, theta_target=heading)
         action = np.asarray(policy(observation), dtype=np.float32).reshape(1)
+        trims.append(trim)
         observation, _, _, truncated, info = env.step(np.clip(action, -1.0, 1.0))
+        if trim_gain > 0.0:
+            trim = heading_trim(trim, trim_gain, wrap_angle(target - info["theta"]), dt)
         if gain > 0.0:
             here = np.array([[info["x"], info["y"]]])
             now = progress_along(path, here, np.array([pursuer.target_index]), look_back)
@@ -255,6 +282,8 @@ def track(
         theta_target=data[:, 8],
         u_target=data[:, 9],
         speed_gain=gain,
+        heading_trim=np.array(trims) if trim_gain > 0.0 else None,
+        heading_gain=trim_gain,
         cross_track=path.cross_track_distance(position),
         completed=float(np.max(progress)) / path.length,
         sight_horizon=pursuer.sight_horizon,

@@ -7,7 +7,7 @@ import pytest
 
 from kutta.envs import SleighEnv
 from kutta.errors import ParameterError
-from kutta.experiments.tracking_run import SpeedSchedule, track
+from kutta.experiments.tracking_run import SpeedSchedule, TrackingResult, track
 from kutta.tracking import Path
 
 
@@ -171,3 +171,51 @@ def test_the_speed_loop_brings_the_progress_speed_to_u_ref() -> None:
 def test_a_negative_speed_gain_is_refused() -> None:
     with pytest.raises(ParameterError, match="speed_gain must be >= 0"):
         _late_progress_bias(-0.1)
+
+
+def _biased_gait(bias: float):  # type: ignore[no-untyped-def]
+    """tau = 1.2 sin t + 0.2 (theta_e - bias): holds theta_e near ``bias`` at constant heading."""
+    clock = {"t": 0.0}
+
+    def policy(observation: np.ndarray) -> np.ndarray:
+        tau = 1.2 * np.sin(clock["t"]) + 0.2 * (float(observation[2]) - bias)
+        clock["t"] += 0.1
+        return np.array([np.clip(tau / 4.0, -1.0, 1.0)])
+
+    return policy
+
+
+def _late_line_offset(heading_gain: float) -> tuple[float, TrackingResult]:
+    env = SleighEnv(params="high-speed", episode_seconds=300.0)
+    result = track(
+        env,
+        _biased_gait(0.08),
+        Path.line(length=1000.0),
+        SpeedSchedule.parse("0:1.8"),
+        sight_horizon=10.0,
+        max_seconds=300.0,
+        heading_gain=heading_gain,
+    )
+    late = result.t > 150.0
+    return float(np.mean(result.position[late, 1])), result
+
+
+def test_the_heading_trim_removes_a_steady_heading_bias_on_a_line() -> None:
+    # Without the trim pure pursuit turns the gait's 0.08 rad bias into an offset of about
+    # d * 0.08 = 0.8 BL (measured -0.81); with k_h = 0.05 / s the trim takes the bias
+    # (measured 0.080 rad) and the offset goes (measured -0.01 BL, as without the bias).
+    offset, plain = _late_line_offset(0.0)
+    assert abs(offset) > 0.5
+    assert plain.heading_trim is None
+    assert plain.metrics()["heading_gain"] == 0.0
+    trimmed_offset, trimmed = _late_line_offset(0.05)
+    assert abs(trimmed_offset) < 0.1 * abs(offset)
+    assert trimmed.heading_trim is not None
+    late = trimmed.t > 150.0
+    assert abs(float(np.mean(trimmed.heading_trim[late])) - 0.08) < 0.02
+    assert trimmed.metrics()["heading_gain"] == 0.05
+
+
+def test_a_negative_heading_gain_is_refused() -> None:
+    with pytest.raises(ParameterError, match="heading_gain must be >= 0"):
+        _late_line_offset(-0.1)
