@@ -72,9 +72,8 @@ def track(
     heading: what pure pursuit's geometry itself costs), the body-frame speed error and the
     progress-speed error (speed along the path) [BL/s], path completed, and d. With
     --speed-gain k > 0 the policy is given u_ref plus the integral of the progress it lags
-    behind (beyond the paper, which gives it u_ref); with --heading-gain k_h > 0 it is
-    given the pursuer's heading plus the integral of the heading error it holds (a trim
-    that removes a steady heading bias and the lateral offset d times it brings).
+    behind, with --heading-gain k_h > 0 a heading trimmed by the error it holds (both
+    beyond the paper).
     """
     from kutta.experiments.policy_environment import describe_line
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
