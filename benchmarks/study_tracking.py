@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import describe
+from kutta.experiments.report import relative_progress_speed
 from kutta.experiments.track_checkpoint import TRACKING_PATHS, TrackingSettings, track_to_directory
 
 
@@ -94,12 +95,7 @@ def main() -> None:
                 if p == path and g == gain
             ]
             above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in chosen]
-            progress = [
-                m["mean_progress_speed"]
-                / (m["mean_progress_speed"] - m["mean_progress_speed_bias"])
-                - 1.0
-                for m in chosen
-            ]
+            progress = [relative_progress_speed(m) for m in chosen]
             boost = [m.get("mean_speed_boost", 0.0) for m in chosen]
             each = " / ".join(f"{a:+.2f}" for a in above)
             print(

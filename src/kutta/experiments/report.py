@@ -339,9 +339,11 @@ def _improved_section(record: dict[str, Any]) -> list[str]:
     return lines + _grid_rows(grid) + _target_rows(grid) + _improved_track_rows(summary)
 
 
-def _reference_speed(metrics: dict[str, Any]) -> float:
-    """The mean u_ref of a tracking run: its mean progress speed minus that speed's bias."""
-    return float(metrics["mean_progress_speed"] - metrics["mean_progress_speed_bias"])
+def relative_progress_speed(metrics: dict[str, Any]) -> float:
+    """A tracking run's mean progress speed over its mean u_ref, minus 1 (u_ref being the
+    progress speed minus that speed's bias), from its ``metrics.json`` metrics."""
+    progress = float(metrics["mean_progress_speed"])
+    return progress / (progress - float(metrics["mean_progress_speed_bias"])) - 1.0
 
 
 def _improved_track_rows(summary: dict[str, Any]) -> list[str]:
@@ -366,10 +368,7 @@ def _improved_track_rows(summary: dict[str, Any]) -> list[str]:
             metrics = list(per_seed.values())
             floor = _spread([m["ideal_mean_cross_track"] for m in metrics], spec=".2f")
             above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in metrics]
-            progress = [  # u_ref = progress - its bias
-                100 * (m["mean_progress_speed"] / m_ref - 1.0)
-                for m, m_ref in zip(metrics, map(_reference_speed, metrics), strict=True)
-            ]
+            progress = [100 * relative_progress_speed(m) for m in metrics]
             lines.append(
                 f"| {gain.removeprefix('k=')} | {name} | {floor} | {_spread(above, spec='+.2f')} "
                 f"| {_spread(progress, ' %', spec='+.1f')} |"

@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from kutta.experiments.budgets import QUICK, Budget
 from kutta.experiments.report import write_report
 from kutta.experiments.reproduce import Context
@@ -72,3 +74,11 @@ def test_costs_come_from_the_runs_wall_times(tmp_path: Path) -> None:
     # The direct baseline is not a fine-tuning cost: the median of 1 and 3 min.
     assert "| about 16 h | 2 [1, 3] min per run (trajectories: 2;" in text
     assert "| 1000 DPG updates | 16.1 min | see benchmarks/RESULTS.md |" in text
+
+
+def test_the_relative_progress_speed_is_progress_over_u_ref() -> None:
+    from kutta.experiments.report import relative_progress_speed
+
+    # u_ref = 0.9 - (-0.1) = 1.0, so the body progresses 10 % short of it
+    metrics = {"mean_progress_speed": 0.9, "mean_progress_speed_bias": -0.1}
+    assert relative_progress_speed(metrics) == pytest.approx(-0.1, abs=1e-15)
