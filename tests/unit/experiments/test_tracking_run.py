@@ -135,17 +135,22 @@ def _speed_scaled_gait(scale: float):  # type: ignore[no-untyped-def]
     return policy
 
 
-def _late_progress_bias(gain: float) -> tuple[float, np.ndarray, np.ndarray]:
+def _track_a_long_line(policy, length: float, speeds: str, **gains: float) -> TrackingResult:  # type: ignore[no-untyped-def]
+    """300 s along a line of ``length`` BL on the high-speed sleigh, d = 10 BL."""
     env = SleighEnv(params="high-speed", episode_seconds=300.0)
-    result = track(
+    return track(
         env,
-        _speed_scaled_gait(0.6),
-        Path.line(length=400.0),
-        SpeedSchedule.parse("0:1.0"),
+        policy,
+        Path.line(length=length),
+        SpeedSchedule.parse(speeds),
         sight_horizon=10.0,
         max_seconds=300.0,
-        speed_gain=gain,
+        **gains,
     )
+
+
+def _late_progress_bias(gain: float) -> tuple[float, np.ndarray, np.ndarray]:
+    result = _track_a_long_line(_speed_scaled_gait(0.6), 400.0, "0:1.0", speed_gain=gain)
     speed = result.progress_speed()
     assert speed is not None
     assert result.u_target is not None
@@ -186,16 +191,7 @@ def _biased_gait(bias: float):  # type: ignore[no-untyped-def]
 
 
 def _late_line_offset(heading_gain: float) -> tuple[float, TrackingResult]:
-    env = SleighEnv(params="high-speed", episode_seconds=300.0)
-    result = track(
-        env,
-        _biased_gait(0.08),
-        Path.line(length=1000.0),
-        SpeedSchedule.parse("0:1.8"),
-        sight_horizon=10.0,
-        max_seconds=300.0,
-        heading_gain=heading_gain,
-    )
+    result = _track_a_long_line(_biased_gait(0.08), 1000.0, "0:1.8", heading_gain=heading_gain)
     late = result.t > 150.0
     return float(np.mean(result.position[late, 1])), result
 
