@@ -185,14 +185,19 @@ def test_the_improved_stage_trains_with_its_reward_and_meets_the_pipeline_on_one
     assert "At constant heading, the steady speed error" in text
     from kutta.experiments.track_checkpoint import TRACKING_PATHS
 
-    for gain in ("k=0", "k=0.05"):
-        assert set(summary["tracks"][gain]) == set(TRACKING_PATHS)
+    folders = {"k=0": "k0", "k=0.05": "k0.05", "k=0.05,k_h=0.05": "k0.05-h0.05"}
+    assert set(summary["tracks"]) == set(folders)
+    for loops, folder in folders.items():
+        assert set(summary["tracks"][loops]) == set(TRACKING_PATHS)
         for name in TRACKING_PATHS:
-            metrics = summary["tracks"][gain][name]["s0"]
+            metrics = summary["tracks"][loops][name]["s0"]
             assert metrics["mean_cross_track"] >= 0.0
-            assert (out / "improved" / "tracks" / gain.replace("=", "") / "s0" / name).is_dir()
-    assert summary["tracks"]["k=0.05"]["line"]["s0"]["speed_gain"] == 0.05
-    assert "| 0.05 | figure-eight | " in text
+            assert (out / "improved" / "tracks" / folder / "s0" / name).is_dir()
+    line = summary["tracks"]["k=0.05,k_h=0.05"]["line"]["s0"]
+    assert (line["speed_gain"], line["heading_gain"]) == (0.05, 0.05)
+    assert summary["tracks"]["k=0.05"]["line"]["s0"]["heading_gain"] == 0.0
+    assert "| 0.05 | 0 | figure-eight | " in text
+    assert "| 0.05 | 0.05 | figure-eight | " in text
     assert "| the paper's pipeline (fig3, surrogate, swimmer) |" in text
 
 

@@ -336,7 +336,7 @@ def _improved_section(record: dict[str, Any]) -> list[str]:
         "",
         *_GRID_HEADER,
     ]
-    return lines + _grid_rows(grid) + _target_rows(grid) + _improved_track_rows(summary)
+    return lines + _grid_rows(grid) + _target_rows(grid) + improved_track_rows(summary)
 
 
 def relative_progress_speed(metrics: dict[str, Any]) -> float:
@@ -346,7 +346,7 @@ def relative_progress_speed(metrics: dict[str, Any]) -> float:
     return progress / (progress - float(metrics["mean_progress_speed_bias"])) - 1.0
 
 
-def _improved_track_rows(summary: dict[str, Any]) -> list[str]:
+def improved_track_rows(summary: dict[str, Any]) -> list[str]:
     """The improved policies' path tracking, per speed gain and path: the pursuit floor,
     the cross-track error above it and the progress speed against u_ref, over the seeds."""
     tracks = summary.get("tracks")
@@ -355,22 +355,25 @@ def _improved_track_rows(summary: dict[str, Any]) -> list[str]:
     lines = [
         "",
         "Path tracking on the swimmer by the fine-tuned improved policies (pure pursuit, "
-        "d = 10 BL), without (k = 0, the paper's tracker) and with the speed loop "
-        "(deviations 47): the ideal pursuer's mean cross-track error (the floor), the "
-        "policies' mean cross-track error above it and their progress speed along the path "
-        "against u_ref, median [range] over the seeds:",
+        "d = 10 BL), without (k = 0, the paper's tracker) and with the speed loop of gain k "
+        "(deviations 47), and with the heading trim of gain k_h (deviations 49): the ideal "
+        "pursuer's mean cross-track error (the floor), the policies' mean cross-track error "
+        "above it and their progress speed along the path against u_ref, median [range] over "
+        "the seeds:",
         "",
-        "| k [1/s] | path | floor [BL] | above the floor [BL] | progress vs u_ref |",
-        "|---|---|---|---|---|",
+        "| k [1/s] | k_h [1/s] | path | floor [BL] | above the floor [BL] | progress vs u_ref |",
+        "|---|---|---|---|---|---|",
     ]
-    for gain, per_path in tracks.items():
+    for loops, per_path in tracks.items():  # keys "k=K" or "k=K,k_h=H"
+        gains = dict(item.split("=") for item in loops.split(","))
+        labels = f"{gains['k']} | {gains.get('k_h', '0')}"
         for name, per_seed in per_path.items():
             metrics = list(per_seed.values())
             floor = _spread([m["ideal_mean_cross_track"] for m in metrics], spec=".2f")
             above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in metrics]
             progress = [100 * relative_progress_speed(m) for m in metrics]
             lines.append(
-                f"| {gain.removeprefix('k=')} | {name} | {floor} | {_spread(above, spec='+.2f')} "
+                f"| {labels} | {name} | {floor} | {_spread(above, spec='+.2f')} "
                 f"| {_spread(progress, ' %', spec='+.1f')} |"
             )
     return lines

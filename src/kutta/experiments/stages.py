@@ -348,13 +348,15 @@ def fig678(context: Context) -> dict[str, Any]:
     return summary
 
 
-def _track_case(case: tuple[str, str, str, float, float]) -> dict[str, Any]:
-    """One track on the swimmer, ``(checkpoint, path, out, max_seconds, speed_gain)``: its
-    metrics (picklable, for the executor's workers)."""
+def _track_case(case: tuple[str, str, str, float, float, float]) -> dict[str, Any]:
+    """One track on the swimmer, ``(checkpoint, path, out, max_seconds, speed_gain,
+    heading_gain)``: its metrics (picklable, for the executor's workers)."""
     from kutta.experiments.track_checkpoint import TrackingSettings, track_to_directory
 
-    checkpoint, name, out, seconds, gain = case
-    settings = TrackingSettings("swimmer", max_seconds=seconds, speed_gain=gain)
+    checkpoint, name, out, seconds, gain, heading_gain = case
+    settings = TrackingSettings(
+        "swimmer", max_seconds=seconds, speed_gain=gain, heading_gain=heading_gain
+    )
     metrics: dict[str, Any] = track_to_directory(checkpoint, name, out, settings=settings)
     return metrics
 
@@ -376,9 +378,8 @@ def fig9(context: Context) -> dict[str, Any]:
     for seed, name in planned:
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
         out = directory / name if seed == 0 else directory / f"s{seed}" / name
-        cases.append(
-            (str(runs.best_checkpoint(run)), name, str(out), context.budget.tracking_seconds, 0.0)
-        )
+        seconds = context.budget.tracking_seconds
+        cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, 0.0, 0.0))
     with context.counter("[fig9] paths", len(cases)) as done:
         records = context.executor.map_scheduled(_track_case, cases, on_done=done)
     for (seed, name), record in zip(planned, records, strict=True):
@@ -394,6 +395,16 @@ IMPROVED_REWARD = {"speed_undershoot": 2.0, "heading_squared": 1.0, "heading_abs
 #: Gain k [1/s] of the constant-heading speed loop the improved stage also puts around its
 #: fine-tuned policies on the grid (deviations 48; docs/rl.md measured 0.02-0.1 alike).
 IMPROVED_SPEED_GAIN = 0.05
+#: Gain k_h [1/s] of the tracker's heading trim (deviations 49) in the improved stage's third
+#: set of tracks (docs/tracking.md, "The heading trim").
+IMPROVED_HEADING_GAIN = 0.05
+#: The improved stage's track sets, (speed gain k, heading gain k_h): the paper's tracker,
+#: the speed loop, and the speed loop with the heading trim.
+IMPROVED_TRACK_LOOPS = (
+    (0.0, 0.0),
+    (IMPROVED_SPEED_GAIN, 0.0),
+    (IMPROVED_SPEED_GAIN, IMPROVED_HEADING_GAIN),
+)
 
 
 def _improved(config: TrainConfig) -> TrainConfig:
@@ -464,34 +475,43 @@ def improved(context: Context) -> dict[str, Any]:
         "speed_gain": IMPROVED_SPEED_GAIN,
         "runs": trained,
         "grid": grid,
-        "tracks": _improved_tracks(context, directory),
+        "tracks": improved_tracks(context, directory),
     }
 
 
-def _improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
+def track_set_name(gain: float, heading_gain: float) -> str:
+    """The key of a track set in the improved stage's summary, ``"k=K"`` or
+    ``"k=K,k_h=H"`` (the folder under ``tracks/`` is ``kK`` or ``kK-hH``)."""
+    return f"k={gain:g}" + (f",k_h={heading_gain:g}" if heading_gain else "")
+
+
+def improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
     """Every fine-tuned improved policy on every built-in path (the paper's three, the square
-    and the figure-eight), without the speed loop (k = 0, the paper's tracker) and with it
-    (:data:`IMPROVED_SPEED_GAIN`), into ``tracks/kK/sSEED/PATH``. Returns
-    ``{"k=K": {path: {"sSEED": metrics}}}``."""
+    and the figure-eight) with each of :data:`IMPROVED_TRACK_LOOPS`: the paper's tracker
+    (k = 0), the speed loop (:data:`IMPROVED_SPEED_GAIN`) and the speed loop with the
+    heading trim (:data:`IMPROVED_HEADING_GAIN`), into ``tracks/kK[-hH]/sSEED/PATH``.
+    Returns ``{track_set_name(k, k_h): {path: {"sSEED": metrics}}}``."""
     from kutta.experiments.track_checkpoint import TRACKING_PATHS
 
     planned = [
-        (gain, seed, name)
-        for gain in (0.0, IMPROVED_SPEED_GAIN)
+        (loops, seed, name)
+        for loops in IMPROVED_TRACK_LOOPS
         for seed in range(context.budget.seeds)
         for name in TRACKING_PATHS
     ]
-    cases: list[tuple[str, str, str, float, float]] = []
+    cases: list[tuple[str, str, str, float, float, float]] = []
     summary: dict[str, dict[str, dict[str, Any]]] = {}
-    for gain, seed, name in planned:
+    for (gain, heading_gain), seed, name in planned:
         run = directory / runs.run_name(runs.IMPROVED_TRANSFER, seed)
-        out = directory / "tracks" / f"k{gain:g}" / f"s{seed}" / name
+        folder = f"k{gain:g}" + (f"-h{heading_gain:g}" if heading_gain else "")
+        out = directory / "tracks" / folder / f"s{seed}" / name
         seconds = context.budget.tracking_seconds
-        cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, gain))
+        cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, gain, heading_gain))
     with context.counter(f"[{runs.IMPROVED_STAGE}] paths", len(cases)) as done:
         records = context.executor.map_scheduled(_track_case, cases, on_done=done)
-    for (gain, seed, name), record in zip(planned, records, strict=True):
-        summary.setdefault(f"k={gain:g}", {}).setdefault(name, {})[f"s{seed}"] = record["metrics"]
+    for (loops, seed, name), record in zip(planned, records, strict=True):
+        per_path = summary.setdefault(track_set_name(*loops), {}).setdefault(name, {})
+        per_path[f"s{seed}"] = record["metrics"]
     return summary
 
 
