@@ -10,7 +10,9 @@ validation cases at 100, 200, 400 and 800 panels (kutta's "trailing-edge" spacin
   -rho sum phi n L and the polygon remain;
 - the largest error of kutta's sway potential, where it sits, and how far from the
   trailing edge the tail is thinner than its panels (local thickness below panel length);
-- the observed orders fitted over the four panel counts.
+- the observed orders fitted over the four panel counts;
+- the same errors and orders with the quadratic potential along each panel
+  (``SolverOptions(potential="quadratic")``, docs/panel-method.md, "The cusp").
 
 A few seconds on one core. Not a speed benchmark: ``./dev bench`` does not run it.
 """
@@ -24,7 +26,7 @@ import numpy as np
 from kutta.panel import geometry
 from kutta.panel.geometry import Contour
 from kutta.panel.loads import added_mass
-from kutta.panel.solver import BodySolver
+from kutta.panel.solver import BodySolver, SolverOptions
 from kutta.validation import reference_cases as cases
 from kutta.validation import references
 
@@ -73,7 +75,7 @@ def main() -> None:
     chord_map = references.joukowski_map(cases.JOUKOWSKI_A, cases.JOUKOWSKI_ZETA_C)
     centroid, exact = cases.joukowski_reference()
     modes, coefficients = exact_potentials(chord_map, complex(*centroid))
-    own, quadrature = [], []
+    own, quadrature, quadratic = [], [], []
     print("Joukowski 12 %, about the exact centroid; errors in % (m26 relative to m22)")
     print(
         f"{'N':>5} | {'kutta: m11':>10} {'m22':>8} {'m66':>8} {'m26':>8} | "
@@ -90,6 +92,8 @@ def main() -> None:
         kutta_entries = cases._entries(added_mass(body))
         exact_entries = cases._entries(-phi @ weights.T)
         own.append(cases._relative_errors(kutta_entries, exact))
+        curved = BodySolver(contour.moved(centroid, 0.0), SolverOptions(potential="quadratic"))
+        quadratic.append(cases._relative_errors(cases._entries(added_mass(curved)), exact))
         quadrature.append(cases._relative_errors(exact_entries, exact))
         error = body.motion_potential[1] - phi[1]
         worst = int(np.argmax(np.abs(error)))
@@ -101,7 +105,11 @@ def main() -> None:
             + " ".join(f"{100 * e:>+8.4f}" for e in quadrature[-1][1:])
             + f" | {abs(error[worst]):>18.2e} {x:>8.5f} {thin_tail(contour):>10.4f}"
         )
-    for name, errors in (("kutta", own), ("exact potential", quadrature)):
+    print("quadratic potential, errors in %:")
+    for count, errors in zip(COUNTS, quadratic, strict=True):
+        print(f"{count:>5} | " + " ".join(f"{100 * e:>+8.4f}" for e in errors))
+    runs = (("kutta", own), ("exact potential", quadrature), ("quadratic potential", quadratic))
+    for name, errors in runs:
         orders = cases.fitted_order(COUNTS, np.array(errors))
         listed = ", ".join(
             f"{entry} {order:.2f}" for entry, order in zip(cases.ENTRY_NAMES, orders, strict=True)

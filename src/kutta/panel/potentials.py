@@ -10,6 +10,9 @@ nodes, theta_k = atan2(Y, X_k). With G = log(r) / (2 pi):
     source:  S = int_panel G ds = [X1 log r1 - X2 log r2 - l + Y (theta2 - theta1)] / (2 pi)
     doublet: D = int_panel dG/dn_Q ds = (theta2 - theta1) / (2 pi)
     ramp:    R = int_panel (s / l) dG/dn_Q ds = [Y log(r2 / r1) + X1 (theta2 - theta1)] / (2 pi l)
+    square:  Q = int_panel (s / l)^2 dG/dn_Q ds
+               = [Y l - Y^2 (theta2 - theta1) + 2 X1 Y log(r2 / r1) + X1^2 (theta2 - theta1)]
+                 / (2 pi l^2)
 
 D jumps by -1 across the panel from its left (inner) side to its outer side and is 0 in
 the principal value on the panel itself. A semi-infinite doublet line from node 1 along
@@ -76,6 +79,72 @@ def potential_matrices(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @numba.njit(cache=True)
+def doublet_moments(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and second moments of unit doublet panels of the body at its control points.
+
+    Args:
+        nodes: (N + 1, 2) float64 closed counter-clockwise contour [BL].
+
+    Returns:
+        ``(ramp, square)``: (N, N) R_ij and Q_ij (the module's formulas), the potential at
+        control point i of the doublet strengths s / l and (s / l)^2 on panel j, s from the
+        panel's first node; 0 on the panel itself (principal value).
+    """
+    n = nodes.shape[0] - 1
+    ramp = np.zeros((n, n))
+    square = np.zeros((n, n))
+    for i in range(n):
+        px = 0.5 * (nodes[i, 0] + nodes[i + 1, 0])
+        py = 0.5 * (nodes[i, 1] + nodes[i + 1, 1])
+        for j in range(n):
+            if i == j:
+                continue
+            x1, yl, length = _local(
+                px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
+            )
+            x2 = x1 - length
+            log_ratio = 0.5 * math.log((x2 * x2 + yl * yl) / (x1 * x1 + yl * yl))
+            angle = math.atan2(yl, x2) - math.atan2(yl, x1)
+            ramp[i, j] = (yl * log_ratio + x1 * angle) / (_TWO_PI * length)
+            square[i, j] = (
+                yl * length - yl * yl * angle + 2.0 * x1 * yl * log_ratio + x1 * x1 * angle
+            ) / (_TWO_PI * length * length)
+    return ramp, square
+
+
+def quadratic_doublet(nodes: np.ndarray, doublet: np.ndarray) -> np.ndarray:
+    """The doublet influence of the midpoint potentials when phi is quadratic on each panel.
+
+    On panel j, phi(xi) = phi_j + a_j xi + b_j xi^2 with xi = s / l - 1/2 in [-1/2, 1/2]:
+    the parabola through the midpoint values of panels j - 1, j and j + 1 (j and its two
+    neighbours on its own side on the two trailing-edge panels, never across the TE, where
+    the potential jumps), in arc length. Its doublet integral at control point i is then
+    phi_j D_ij + a_j (R_ij - D_ij / 2) + b_j (Q_ij - R_ij + D_ij / 4).
+
+    Args:
+        nodes: (N + 1, 2) float64 closed counter-clockwise contour [BL].
+        doublet: (N, N) D_ij of :func:`potential_matrices` for these nodes.
+
+    Returns:
+        (N, N) the matrix D' with sum_j D'_ij phi_j the doublet integral at control point i.
+    """
+    lengths = np.hypot(*np.diff(nodes, axis=0).T)
+    n = lengths.shape[0]
+    s = np.cumsum(lengths) - 0.5 * lengths
+    slope = np.zeros((n, n))  # a = slope @ phi
+    curvature = np.zeros((n, n))  # b = curvature @ phi
+    for j in range(n):
+        centre = min(max(j, 1), n - 2)
+        index = np.array([centre - 1, centre, centre + 1])
+        slope[j, index] = lengths[j] * _lagrange_derivative(s[index], s[j])
+        curvature[j, index] = 0.5 * lengths[j] ** 2 * _lagrange_second_derivative(s[index])
+    ramp, square = doublet_moments(nodes)
+    return np.asarray(
+        doublet + (ramp - 0.5 * doublet) @ slope + (square - ramp + 0.25 * doublet) @ curvature
+    )
+
+
+@numba.njit(cache=True)
 def ray_potentials(
     points: np.ndarray, start: np.ndarray, direction: np.ndarray, length: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -138,6 +207,14 @@ def _lagrange_derivative(nodes: np.ndarray, at: float) -> np.ndarray:
             ((at - a) + (at - c)) / ((b - a) * (b - c)),
             ((at - a) + (at - b)) / ((c - a) * (c - b)),
         ]
+    )
+
+
+def _lagrange_second_derivative(nodes: np.ndarray) -> np.ndarray:
+    """(3,) weights of the second derivative of the parabola through three nodes."""
+    a, b, c = nodes
+    return np.array(
+        [2.0 / ((a - b) * (a - c)), 2.0 / ((b - a) * (b - c)), 2.0 / ((c - a) * (c - b))]
     )
 
 

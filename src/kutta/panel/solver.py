@@ -46,6 +46,8 @@ from kutta.panel.geometry import Contour
 
 #: Kutta conditions: the paper's equal TE pressures, or equal TE tangential speeds.
 KUTTA_CONDITIONS = ("pressure", "velocity")
+#: How the body's potential may vary along a panel in Green's identity (SolverOptions.potential).
+POTENTIAL_SHAPES = ("quadratic", "constant")
 #: Residual of the discrete Green identity allowed, relative to its largest term (invariant 2:
 #: the no-penetration data are imposed exactly; this checks the linear solve).
 PENETRATION_TOLERANCE = 1e-10
@@ -68,6 +70,10 @@ class SolverOptions:
             otherwise the relative speed of the TE times dt [BL].
         kutta: ``"pressure"`` (paper, p_1 = p_N) or ``"velocity"`` (linear).
         far_field: multipole radius of the body, in units of its radius about the centroid.
+        potential: how the body's potential varies along a panel in Green's identity,
+            ``"quadratic"`` (the parabola through the neighbouring midpoint values,
+            second order also on a cusped trailing edge) or ``"constant"`` (one value per
+            panel; docs/panel-method.md, "The cusp").
     """
 
     density: float = 1.0
@@ -78,6 +84,7 @@ class SolverOptions:
     max_shed_length: float = 1.0
     kutta: str = "pressure"
     far_field: float = 2.5
+    potential: str = "constant"
 
     def __post_init__(self) -> None:
         for name in ("density", "core_radius", "guard_distance", "min_shed_length"):
@@ -96,6 +103,10 @@ class SolverOptions:
         if far < 1.5:
             raise ParameterError(f"far_field must be >= 1.5 body radii, got {far!r}")
         object.__setattr__(self, "far_field", far)
+        if self.potential not in POTENTIAL_SHAPES:
+            raise ParameterError(
+                f"potential must be one of {POTENTIAL_SHAPES}, got {self.potential!r}"
+            )
 
 
 class BodySolver:
@@ -118,6 +129,8 @@ class BodySolver:
         self.cross_normal = mid[:, 0] * n[:, 1] - mid[:, 1] * n[:, 0]
         self.cross_tangent = mid[:, 0] * t[:, 1] - mid[:, 1] * t[:, 0]
         source, doublet = potentials.potential_matrices(self.nodes)
+        if self.options.potential == "quadratic":
+            doublet = potentials.quadratic_doublet(self.nodes, doublet)
         #: (N, N) (1/2 I + D)^-1 and (1/2 I + D)^-1 S, applied by single-threaded kernels.
         self.inverse = linalg.inverse(0.5 * np.eye(self.count) + doublet)
         self.inverse_source = linalg.matrix_columns(self.inverse, np.ascontiguousarray(source))

@@ -95,6 +95,8 @@ class SwimmerParams:
         tolerance: Newton stops when the velocity correction is below this [BL/s].
         max_iterations: Newton iterations allowed per step.
         kutta: ``"pressure"`` (paper) or ``"velocity"``.
+        potential: the potential's shape along a panel, ``"quadratic"`` or ``"constant"``
+            (:class:`~kutta.panel.solver.SolverOptions`).
         center_of_mass: chord station of the centre of mass C, as a fraction of the
             chord from the leading edge, in (0, 1); None puts C at the area centroid
             (0.42 for a NACA 0018). C is the body frame's origin.
@@ -110,6 +112,7 @@ class SwimmerParams:
     tolerance: float = 1e-9
     max_iterations: int = 30
     kutta: str = "pressure"
+    potential: str = "constant"
     center_of_mass: float | None = None
     solver: SolverOptions = field(init=False, repr=False, compare=False)
 
@@ -130,7 +133,10 @@ class SwimmerParams:
                 )
             object.__setattr__(self, "center_of_mass", station)
         options = SolverOptions(
-            density=self.density, core_radius=self.core_radius, kutta=self.kutta
+            density=self.density,
+            core_radius=self.core_radius,
+            kutta=self.kutta,
+            potential=self.potential,
         )
         object.__setattr__(self, "solver", options)
 
@@ -210,7 +216,7 @@ class Swimmer:
         """
         if not isinstance(params, SwimmerParams):
             raise ParameterError(f"params must be a SwimmerParams, got {params!r}")
-        fixed = ("density", "core_radius", "kutta", "center_of_mass")
+        fixed = ("density", "core_radius", "kutta", "potential", "center_of_mass")
         changed = [name for name in fixed if getattr(params, name) != getattr(self.params, name)]
         if changed:
             raise ParameterError(

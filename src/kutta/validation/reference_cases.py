@@ -20,7 +20,7 @@ from kutta.panel import DEFAULT_PANELS, geometry
 from kutta.panel.geometry import Contour
 from kutta.panel.loads import added_mass
 from kutta.panel.prescribed import HarmonicMotion, simulate_prescribed
-from kutta.panel.solver import BodySolver
+from kutta.panel.solver import BodySolver, SolverOptions
 from kutta.validation import references
 from kutta.validation.cases import CASES, CaseResult
 
@@ -55,10 +55,15 @@ def _relative_errors(values: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 
 def _added_mass_sequence(
-    make: Callable[[int], Contour], counts: tuple[int, ...], point: np.ndarray
+    make: Callable[[int], Contour],
+    counts: tuple[int, ...],
+    point: np.ndarray,
+    potential: str = "constant",
 ) -> np.ndarray:
-    """(K, 4) kutta's entries about ``point`` (2,) [chord] for each panel count (K,)."""
-    rows = [_entries(added_mass(BodySolver(make(n).moved(point, 0.0)))) for n in counts]
+    """(K, 4) kutta's entries about ``point`` (2,) [chord] for each panel count (K,), with
+    the potential's shape along a panel ``potential`` (SolverOptions.potential)."""
+    options = SolverOptions(potential=potential)
+    rows = [_entries(added_mass(BodySolver(make(n).moved(point, 0.0), options))) for n in counts]
     return np.array(rows)
 
 
@@ -103,10 +108,20 @@ def _worst_entry_case(
 
 
 def joukowski_added_mass(quick: bool = False) -> CaseResult:
-    """kutta's added mass of the 12 % Joukowski foil about its centroid against the exact."""
+    """kutta's added mass of the 12 % Joukowski foil about its centroid against the exact,
+    constant potential panels (the default)."""
+    return _joukowski_case(quick, "constant")
+
+
+def joukowski_added_mass_quadratic(quick: bool = False) -> CaseResult:
+    """The same with the quadratic potential along each panel (SolverOptions.potential)."""
+    return _joukowski_case(quick, "quadratic")
+
+
+def _joukowski_case(quick: bool, potential: str) -> CaseResult:
     counts = (100, 200) if quick else (100, 200, 400)
     centroid, exact = joukowski_reference()
-    values = _added_mass_sequence(_joukowski_contour, counts, centroid)
+    values = _added_mass_sequence(_joukowski_contour, counts, centroid, potential)
     errors = _relative_errors(values, exact)
     level = counts.index(JOUKOWSKI_BAR_PANELS)
     bar = errors[level]
@@ -118,11 +133,12 @@ def joukowski_added_mass(quick: bool = False) -> CaseResult:
         "relative_error": errors,
     }
     description = (
-        f"about the exact centroid, worst of m11, m22, m66, m26 at "
+        f"{potential} potential, about the exact centroid, worst of m11, m22, m66, m26 at "
         f"{JOUKOWSKI_BAR_PANELS} panels ({listed})"
     )
+    name = "joukowski {entry}" + ("" if potential == "constant" else f" ({potential})")
     # the bar the solver must meet at 200 panels, every entry
-    return _worst_entry_case("joukowski {entry}", values[level], exact, bar, description, arrays)
+    return _worst_entry_case(name, values[level], exact, bar, description, arrays)
 
 
 def richardson(values: np.ndarray, ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
@@ -139,11 +155,13 @@ def richardson(values: np.ndarray, ratio: float = 2.0) -> tuple[np.ndarray, np.n
     return np.where(usable, values[2] + step, values[2]), order
 
 
-def _naca_reference(counts: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _naca_reference(
+    counts: tuple[int, ...], potential: str = "constant"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(values (K, 4), reference (4,), orders (K - 2, 4)) of the NACA 0018 about its
     exact centroid."""
     centroid = references.naca_centroid()  # exact, the same point at every N
-    values = _added_mass_sequence(_naca_contour, counts, centroid)
+    values = _added_mass_sequence(_naca_contour, counts, centroid, potential)
     orders = np.array([richardson(values[i : i + 3])[1] for i in range(len(counts) - 2)])
     reference, _ = richardson(values[-3:])
     return values, reference, orders
@@ -184,12 +202,23 @@ def fitted_order(counts: tuple[int, ...], errors: np.ndarray) -> np.ndarray:
 
 def added_mass_order(quick: bool = False) -> CaseResult:
     """Observed order of the added mass: the worst entry of the Joukowski foil (against the
-    exact) and of the NACA 0018 (against Richardson on one further doubling)."""
+    exact) and of the NACA 0018 (against Richardson on one further doubling), constant
+    potential panels (the default)."""
+    return _order_case(quick, "constant")
+
+
+def added_mass_order_quadratic(quick: bool = False) -> CaseResult:
+    """The same with the quadratic potential along each panel (SolverOptions.potential)."""
+    return _order_case(quick, "quadratic")
+
+
+def _order_case(quick: bool, potential: str) -> CaseResult:
     counts = (100, 200, 400) if quick else (100, 200, 400, 800)
     centroid, exact = joukowski_reference()
-    joukowski = _relative_errors(_added_mass_sequence(_joukowski_contour, counts, centroid), exact)
+    sequence = _added_mass_sequence(_joukowski_contour, counts, centroid, potential)
+    joukowski = _relative_errors(sequence, exact)
     extended = (*counts, 2 * counts[-1])
-    naca_values, naca_reference, _ = _naca_reference(extended)
+    naca_values, naca_reference, _ = _naca_reference(extended, potential)
     naca = _relative_errors(naca_values[:-1], naca_reference)
     orders = np.array([fitted_order(counts, joukowski), fitted_order(counts, naca)])
     lowest = float(np.min(orders))
@@ -205,12 +234,12 @@ def added_mass_order(quick: bool = False) -> CaseResult:
         for name, row in zip(("joukowski", "naca0018"), orders, strict=True)
     )
     description = (
-        f"lowest order {lowest:.2f} ({('joukowski', 'naca0018')[foil]} "
+        f"{potential} potential, lowest order {lowest:.2f} ({('joukowski', 'naca0018')[foil]} "
         f"{ENTRY_NAMES[entry]}), N = {list(counts)}; {listed}"
     )
     # passes when the lowest order reaches REQUIRED_ORDER
     return CaseResult(
-        "added mass order",
+        "added mass order" + ("" if potential == "constant" else f" ({potential})"),
         lowest,
         EXPECTED_ORDER,
         max(0.0, REQUIRED_ORDER - lowest),
@@ -378,15 +407,18 @@ def theodorsen_pitch(quick: bool = False) -> CaseResult:
 #: Every reference case, in the order ``kutta validate`` runs them.
 REFERENCE_CASES: tuple[Callable[[bool], CaseResult], ...] = (
     joukowski_added_mass,
+    joukowski_added_mass_quadratic,
     naca0018_added_mass_reference,
     added_mass_order,
+    added_mass_order_quadratic,
     theodorsen_heave,
     theodorsen_pitch,
 )
-#: The cases whose bar the solver does not meet yet, each with the measurement (the cusped
-#: trailing edge of the Joukowski foil converges at order 1.4-1.6 in the panel count;
-#: docs/panel-method.md, "Added mass"). ``kutta validate`` runs and reports them like the
-#: others; the quick test expects them to fail, so that meeting the bar is noticed.
+#: The cases whose bar the solver's default does not meet, each with the measurement (with
+#: constant potential panels the cusped trailing edge of the Joukowski foil converges at
+#: order 1.4-1.6 in the panel count; the quadratic potential meets both bars: docs/
+#: panel-method.md, "The cusp"). ``kutta validate`` runs and reports them like the others;
+#: the quick test expects them to fail, so that meeting the bar is noticed.
 OPEN_CASES: dict[str, str] = {
     "joukowski_added_mass": "m66 +0.59 % at 200 panels against the 0.5 % bar",
     "added_mass_order": "the Joukowski foil's m66 converges at order 1.37 against 1.8",

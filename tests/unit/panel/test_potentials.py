@@ -68,6 +68,49 @@ def test_panel_potentials_equal_quadrature() -> None:
     np.testing.assert_allclose(doublet.sum(axis=1), 0.5, atol=1e-12)
 
 
+def test_doublet_moments_equal_quadrature() -> None:
+    contour = geometry.ellipse(0.5, 0.2, 12)
+    ramp, square = potentials.doublet_moments(np.ascontiguousarray(contour.nodes))
+    nodes, weights = np.polynomial.legendre.leggauss(200)
+    for i, j in ((3, 7), (3, 4), (0, 11)):  # far, and the two neighbours across a node
+        start, end = contour.nodes[j], contour.nodes[j + 1]
+        length = float(np.linalg.norm(end - start))
+        s = 0.5 * length * (nodes + 1.0)
+        kernel = _doublet_kernel(contour.midpoints[i], start, end, s)
+        ramp_q = 0.5 * length * np.sum(weights * (s / length) * kernel)
+        square_q = 0.5 * length * np.sum(weights * (s / length) ** 2 * kernel)
+        assert ramp[i, j] == pytest.approx(ramp_q, abs=QUADRATURE)
+        assert square[i, j] == pytest.approx(square_q, abs=QUADRATURE)
+    assert np.all(np.diag(ramp) == 0.0)
+    assert np.all(np.diag(square) == 0.0)
+
+
+def test_the_quadratic_doublet_integrates_a_parabola_in_arc_length_exactly() -> None:
+    """Midpoint samples of phi = a + b s + c s^2 (s the arc length from the TE, once round
+    the contour, so phi jumps across the edge): D' phi equals quadrature of phi on every
+    panel, the two trailing-edge panels included."""
+    contour = geometry.naca_symmetric(0.18, 40)
+    nodes = np.ascontiguousarray(contour.nodes)
+    _, doublet = potentials.potential_matrices(nodes)
+    matrix = potentials.quadratic_doublet(nodes, doublet)
+    lengths = contour.lengths
+    offsets = np.concatenate([[0.0], np.cumsum(lengths)])
+    phi = lambda s: 0.3 - 1.1 * s + 0.45 * s**2  # noqa: E731
+    gauss, weights = np.polynomial.legendre.leggauss(200)
+    expected = np.zeros(len(lengths))
+    for j, length in enumerate(lengths):
+        local = 0.5 * length * (gauss + 1.0)
+        values = phi(offsets[j] + local)
+        for i, point in enumerate(contour.midpoints):
+            if i != j:  # on its own panel the principal value is 0
+                kernel = _doublet_kernel(point, nodes[j], nodes[j + 1], local)
+                expected[i] += 0.5 * length * np.sum(weights * values * kernel)
+    midpoints = phi(offsets[:-1] + 0.5 * lengths)
+    np.testing.assert_allclose(matrix @ midpoints, expected, atol=1e-9)
+    # the constant-panel matrix misses the slope and curvature: the check can fail
+    assert np.max(np.abs(doublet @ midpoints - expected)) > 1e-4
+
+
 def test_surface_derivative_is_exact_for_parabolas_and_does_not_cross_the_edge() -> None:
     lengths = np.random.default_rng(4).uniform(0.5, 2.0, 20)
     s = np.cumsum(lengths) - 0.5 * lengths

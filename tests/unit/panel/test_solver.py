@@ -95,8 +95,35 @@ def test_pressure_kutta_condition_equalises_the_trailing_edge_pressures() -> Non
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("density", 0.0), ("core_radius", -1.0), ("kutta", "sharp"), ("max_shed_length", 1e-4)],
+    [
+        ("density", 0.0),
+        ("core_radius", -1.0),
+        ("kutta", "sharp"),
+        ("max_shed_length", 1e-4),
+        ("potential", "linear"),
+    ],
 )
 def test_invalid_solver_options_are_refused(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=field):
         SolverOptions(**{field: value})  # type: ignore[arg-type]
+
+
+def test_the_quadratic_potential_solves_the_same_problem_more_closely_on_a_cusp() -> None:
+    """Both shapes solve Green's identity to round-off; on the Joukowski foil the quadratic
+    one's sway potential is nearer the exact added mass (the full check is the validation
+    case)."""
+    from kutta.validation import reference_cases as rc
+
+    centroid, exact = rc.joukowski_reference()
+    contour = geometry.joukowski(rc.JOUKOWSKI_A, rc.JOUKOWSKI_ZETA_C, 100).contour.moved(
+        centroid, 0.0
+    )
+    errors = {}
+    for shape in ("constant", "quadratic"):
+        body = BodySolver(contour, SolverOptions(potential=shape))
+        phi = body.motion_potential[1]
+        residual = 0.5 * phi + body.doublet_potential @ phi
+        residual -= body.source_potential @ body.motion_normal[1]
+        assert np.max(np.abs(residual)) < 1e-12
+        errors[shape] = abs(added_mass(body)[1, 1] / exact[1] - 1.0)
+    assert errors["quadratic"] < 0.1 * errors["constant"]

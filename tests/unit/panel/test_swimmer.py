@@ -13,7 +13,7 @@ from kutta.errors import ParameterError, SimulationError
 from kutta.panel import geometry
 from kutta.panel.flow import FlowState
 from kutta.panel.forcing import simulate_forced
-from kutta.panel.swimmer import Swimmer, SwimmerParams
+from kutta.panel.swimmer import Swimmer, SwimmerParams, default_geometry
 
 #: Kelvin's theorem: bound + wake circulation stays 0, to round-off.
 ROUND_OFF = 1e-12
@@ -103,11 +103,19 @@ def test_non_finite_torque_is_refused() -> None:
         ("damping_u", -0.1),
         ("max_iterations", 0),
         ("kutta", "none"),
+        ("potential", "cubic"),
     ],
 )
 def test_invalid_swimmer_params_are_refused(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=field):
         SwimmerParams(**{field: value})  # type: ignore[arg-type]
+
+
+def test_the_potential_shape_reaches_the_solver_and_cannot_change_in_place() -> None:
+    swimmer = Swimmer(SwimmerParams(potential="quadratic"), default_geometry(panels=40))
+    assert swimmer.body.options.potential == "quadratic"
+    with pytest.raises(ParameterError, match="potential"):
+        swimmer.set_params(SwimmerParams(potential="constant"))
 
 
 def test_geometry_without_a_trailing_edge_is_refused() -> None:

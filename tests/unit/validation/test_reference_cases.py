@@ -28,8 +28,10 @@ THEODORSEN_KEYS = (
 #: Arrays each case must return.
 KEYS = {
     "joukowski_added_mass": ADDED_MASS_KEYS,
+    "joukowski_added_mass_quadratic": ADDED_MASS_KEYS,
     "naca0018_added_mass_reference": (*ADDED_MASS_KEYS, "observed_order"),
     "added_mass_order": ("panels", "joukowski_error", "naca_error", "orders"),
+    "added_mass_order_quadratic": ("panels", "joukowski_error", "naca_error", "orders"),
     "theodorsen_heave": THEODORSEN_KEYS,
     "theodorsen_pitch": THEODORSEN_KEYS,
 }
@@ -61,12 +63,12 @@ def test_quick_case_arrays(quick_case: tuple[str, CaseResult]) -> None:
     for key in KEYS[name]:
         assert np.all(np.isfinite(result.arrays[key])), key
     a = result.arrays
-    if name in ("joukowski_added_mass", "naca0018_added_mass_reference"):
+    if name.startswith(("joukowski_added_mass", "naca0018_added_mass_reference")):
         count = a["panels"].size
         assert a["added_mass"].shape == (count, 4)
         assert a["relative_error"].shape == (count, 4)
         assert a["reference_added_mass"].shape == (4,)
-    elif name == "added_mass_order":
+    elif name.startswith("added_mass_order"):
         assert a["orders"].shape == (2, 4)
         assert result.value == pytest.approx(float(np.min(a["orders"])))
     else:
