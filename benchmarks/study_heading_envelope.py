@@ -1,0 +1,188 @@
+"""The swimmer's heading swing at a given speed under |tau| <= 4 (the controller issue's
+heading bar, docs/rl.md "The heading bar and what the torque limit allows").
+
+A controller at constant heading swims by swinging its yaw, so its mean |theta_e| cannot
+fall below the swing its speed needs. This study measures that swing on the swimmer itself
+(the defaults of ``SwimmerParams``, the default geometry, the 0.1 s control interval of
+``kutta/Swimmer-v0``) for the two extreme families of periodic gaits a torque limit allows:
+square waves (bang-bang, the fastest reversal of the yaw rate) and sine waves, each over
+stroke frequencies and amplitudes up to the limit, held over each control interval as the
+environment holds an action. Each gait runs from rest for ``LIMIT_CYCLE_DURATION``; over its
+last ``LIMIT_CYCLE_WINDOW`` it has a mean speed u0 and a swing: the mean |theta - theta_m|,
+where theta_m is the median heading, which is the mean |theta_e| the gait would score with
+a perfect constant trim of its heading (no controller at constant heading can do better
+with that gait). Where two neighbouring amplitudes of one (family, frequency) straddle a
+target speed, the amplitude between them is bisected until a gait swims within 2 % of it;
+a bracket that closes without one is a jump between two branches of limit cycles (the
+swimmer has a slow and a fast one), and that curve has no gait at that speed.
+
+Run: ``.venv/bin/python benchmarks/study_heading_envelope.py --cache
+runs/heading-envelope.json`` (about 25 min on 2 cores; the cache keeps the finished scan).
+Not a speed benchmark: ``./dev bench`` does not run it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import describe
+from kutta.analysis import LIMIT_CYCLE_DURATION, LIMIT_CYCLE_WINDOW
+from kutta.fileio import write_json
+from kutta.panel.swimmer import Swimmer
+
+TORQUE_LIMIT = 4.0  # tau_m of kutta/Swimmer-v0
+CONTROL_DT = 0.1  # [s], the environment's control interval
+HEADING_BAR = 0.2  # [rad], the controller issue's bar for mean |theta_e|
+TARGETS = (0.5, 1.0, 1.5, 2.0, 2.5)  # [BL/s], the constant-heading grid's targets
+SPEED_TOLERANCE = 0.02  # a gait "swims at u_t" when |u0 - u_t| <= this times u_t
+MAX_BISECTIONS = 7  # amplitude halvings of a bracket before it counts as a jump
+
+#: One gait: (family, frequency [rad/s], amplitude, u0 [BL/s], swing [rad], drift [rad/s]).
+Gait = tuple[str, float, float, float, float, float]
+
+
+def gait(case: tuple[str, float, float]) -> Gait:
+    """One gait from rest on the swimmer: drift is the mean yaw rate of the window, which the
+    swing leaves out (a symmetric gait's is 0 up to the transient)."""
+    family, frequency, amplitude = case
+    swimmer = Swimmer(control_dt=CONTROL_DT)
+    steps = round(LIMIT_CYCLE_DURATION / CONTROL_DT)
+    keep = round(LIMIT_CYCLE_WINDOW / CONTROL_DT)
+    u = np.empty(keep)
+    theta = np.empty(keep)
+    for k in range(steps):
+        wave = math.sin(frequency * (k + 0.5) * CONTROL_DT)  # mid-interval: odd half-waves
+        swimmer.step(amplitude * (math.copysign(1.0, wave) if family == "square" else wave))
+        if k >= steps - keep:
+            u[k - steps + keep], theta[k - steps + keep] = swimmer.u, swimmer.theta
+    t = np.arange(keep) * CONTROL_DT
+    drift = float(np.polyfit(t, theta, 1)[0])
+    swing = float(np.mean(np.abs(theta - drift * t - np.median(theta - drift * t))))
+    return family, frequency, amplitude, float(np.mean(u)), swing, drift
+
+
+def refine(case: tuple[Gait, Gait, float]) -> Gait | None:
+    """Bisect the amplitude between two gaits of one (family, frequency) whose speeds bracket
+    ``target`` until a gait swims at it (within SPEED_TOLERANCE); None when the bracket
+    closes without one: the speed jumps there (two branches of limit cycles), and no gait of
+    this curve swims at the target."""
+    low, high, target = case
+    for _ in range(MAX_BISECTIONS):
+        middle = gait((low[0], low[1], 0.5 * (low[2] + high[2])))
+        if abs(middle[3] - target) <= SPEED_TOLERANCE * target:
+            return middle
+        if (middle[3] < target) == (low[3] < target):
+            low = middle
+        else:
+            high = middle
+    return None
+
+
+def brackets(rows: list[Gait], target: float) -> list[tuple[Gait, Gait, float]]:
+    """Neighbouring amplitudes of each (family, frequency) whose speeds straddle ``target``."""
+    found = []
+    for family, frequency in sorted({(r[0], r[1]) for r in rows}):
+        curve = sorted((r for r in rows if r[:2] == (family, frequency)), key=lambda r: r[2])
+        for low, high in itertools.pairwise(curve):
+            if (low[3] - target) * (high[3] - target) < 0:
+                found.append((low, high, target))
+    return found
+
+
+def cached_map(
+    pool: ProcessPoolExecutor, cases: list[tuple[str, float, float]], cache: Path | None
+) -> list[Gait]:
+    """gait() of every case, reading and extending the JSON ``cache`` of earlier runs."""
+    known: dict[str, Gait] = {}
+    if cache is not None and cache.is_file():
+        known = {key: tuple(value) for key, value in json.loads(cache.read_text()).items()}  # type: ignore[misc]
+    key = "{}|{!r}|{!r}".format
+    missing = [case for case in cases if key(*case) not in known]
+    for case, row in zip(missing, pool.map(gait, missing), strict=True):
+        known[key(*case)] = row
+    if cache is not None:
+        write_json(cache, known)
+    return [known[key(*case)] for case in cases]
+
+
+def print_gaits(rows: list[Gait]) -> None:
+    print("\n| family | f [rad/s] | A | u0 [BL/s] | swing [rad] | u0 / swing | drift [rad/s] |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for family, frequency, amplitude, u0, swing, drift in rows:
+        ratio = u0 / swing if swing > 0 else math.inf
+        cells = f"{frequency:.3g} | {amplitude:.4g} | {u0:.3f} | {swing:.3f} | {ratio:.2f}"
+        print(f"| {family} | {cells} | {drift:+.4f} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--strokes",
+        nargs="+",
+        type=int,
+        default=[6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 32, 40, 62],
+        help="control intervals per stroke period (even: the held torque is antisymmetric)",
+    )
+    parser.add_argument(
+        "--amplitudes",
+        nargs="+",
+        type=float,
+        default=[0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0],
+    )
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--cache", type=Path, help="JSON file of finished gaits, read and extended")
+    args = parser.parse_args()
+    if max(args.amplitudes) > TORQUE_LIMIT or min(args.amplitudes) <= 0:
+        parser.error(f"amplitudes must lie in (0, {TORQUE_LIMIT}]")
+    if any(steps < 2 or steps % 2 for steps in args.strokes):
+        parser.error("strokes must be even numbers of control intervals, at least 2")
+    frequencies = [2.0 * math.pi / (steps * CONTROL_DT) for steps in args.strokes]
+    cases = [
+        (family, frequency, amplitude)
+        for family in ("square", "sine")
+        for frequency in frequencies
+        for amplitude in sorted(args.amplitudes)
+    ]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = cached_map(pool, cases, args.cache)
+        straddles = [case for target in TARGETS for case in brackets(rows, target)]
+        refined = list(pool.map(refine, straddles))
+    print(
+        f"# {describe()}; {len(rows)} gaits and {len(straddles)} brackets refined "
+        f"in {time.perf_counter() - start:.0f} s"
+    )
+    print_gaits(rows)
+    tolerance = f"{SPEED_TOLERANCE:.0%}"
+    print(f"\nAt each target, the gaits of the scan or of a refined bracket within {tolerance}")
+    print("of u_t, the least swing first; brackets that closed across a jump are 'jumps':")
+    print("\n| u_t [BL/s] | least swing [rad] | gait (family, f, A, u0) | next | jumps | bar |")
+    print("|---:|---:|---|---|---:|---|")
+    for target in TARGETS:
+        near = [r for r in rows if abs(r[3] - target) <= SPEED_TOLERANCE * target]
+        near += [r for (_, _, t), r in zip(straddles, refined, strict=True) if t == target and r]
+        jumps = sum(
+            1 for (_, _, t), r in zip(straddles, refined, strict=True) if t == target and r is None
+        )
+        if not near:
+            print(f"| {target:g} | none swims at it | | | {jumps} | |")
+            continue
+        near.sort(key=lambda r: r[4])
+        label = [f"{r[0]}, {r[1]:.3g} rad/s, A = {r[2]:.3g}, u0 = {r[3]:.3f}" for r in near[:2]]
+        following = f"{near[1][4]:.3f} ({label[1]})" if len(near) > 1 else ""
+        verdict = "reachable" if near[0][4] <= HEADING_BAR else "above the bar"
+        print(f"| {target:g} | {near[0][4]:.3f} | {label[0]} | {following} | {jumps} | {verdict} |")
+
+
+if __name__ == "__main__":
+    main()
