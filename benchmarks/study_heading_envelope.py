@@ -71,21 +71,86 @@ def gait(case: tuple[str, float, float]) -> Gait:
     return family, frequency, amplitude, float(np.mean(u)), swing, drift
 
 
-def refine(case: tuple[Gait, Gait, float]) -> Gait | None:
+def held_wave(half: np.ndarray) -> tuple[float, float]:
+    """(u0, swing) of the stroke that holds ``half`` (K,) over K control intervals and then
+    -half over the next K, repeated from rest (as :func:`gait`)."""
+    wave = np.concatenate([half, -half])
+    swimmer = Swimmer(control_dt=CONTROL_DT)
+    steps = round(LIMIT_CYCLE_DURATION / CONTROL_DT)
+    keep = round(LIMIT_CYCLE_WINDOW / CONTROL_DT)
+    u = np.empty(keep)
+    theta = np.empty(keep)
+    for k in range(steps):
+        swimmer.step(float(wave[k % wave.size]))
+        if k >= steps - keep:
+            u[k - steps + keep], theta[k - steps + keep] = swimmer.u, swimmer.theta
+    t = np.arange(keep) * CONTROL_DT
+    drift = float(np.polyfit(t, theta, 1)[0])
+    trimmed = theta - drift * t
+    return float(np.mean(u)), float(np.mean(np.abs(trimmed - np.median(trimmed))))
+
+
+def optimise(case: tuple[float, Gait, int]) -> tuple[float, Gait, float, float, np.ndarray]:
+    """The least swing at ``target`` over every held waveform of the square gait's stroke.
+
+    ``case`` is (target, a square gait of the scan or a bracket that swims at it, function
+    evaluations). Powell's method, bounded to |tau| <= TORQUE_LIMIT, varies the torque held
+    in each control interval of the half stroke (the other half is its negative, so the gait
+    stays symmetric), from the square gait; a stroke off the target speed by more than
+    SPEED_TOLERANCE is penalised. Returns (target, start, u0, swing, half) of the best
+    waveform that swims at the target.
+    """
+    from scipy.optimize import minimize
+
+    target, start, evaluations = case
+    size = round(math.pi / (start[1] * CONTROL_DT))  # half a stroke, in control intervals
+    best = (start[3], start[4], np.full(size, start[2]))
+
+    def objective(x: np.ndarray) -> float:
+        nonlocal best
+        half = np.clip(x, -TORQUE_LIMIT, TORQUE_LIMIT)
+        u0, swing = held_wave(half)
+        miss = abs(u0 - target) / target
+        if miss <= SPEED_TOLERANCE and swing < best[1]:
+            best = (u0, swing, half.copy())
+        return swing + 5.0 * max(0.0, miss - SPEED_TOLERANCE)
+
+    minimize(
+        objective,
+        np.full(size, start[2]),
+        method="Powell",
+        bounds=[(-TORQUE_LIMIT, TORQUE_LIMIT)] * size,
+        options={"maxfev": evaluations, "xtol": 1e-2, "ftol": 1e-4},
+    )
+    return target, start, best[0], best[1], best[2]
+
+
+def _key(case: tuple[str, float, float]) -> str:
+    """The cache key of a gait (family, frequency, amplitude)."""
+    return "{}|{!r}|{!r}".format(*case)
+
+
+def refine(
+    case: tuple[Gait, Gait, float, dict[str, Gait]],
+) -> tuple[Gait | None, list[Gait]]:
     """Bisect the amplitude between two gaits of one (family, frequency) whose speeds bracket
     ``target`` until a gait swims at it (within SPEED_TOLERANCE); None when the bracket
     closes without one: the speed jumps there (two branches of limit cycles), and no gait of
-    this curve swims at the target."""
-    low, high, target = case
+    this curve swims at the target. ``case`` is (low, high, target, known gaits by key);
+    returns the result and every gait it ran."""
+    low, high, target, known = case
+    ran = []
     for _ in range(MAX_BISECTIONS):
-        middle = gait((low[0], low[1], 0.5 * (low[2] + high[2])))
+        amplitude = (low[0], low[1], 0.5 * (low[2] + high[2]))
+        middle = known.get(_key(amplitude)) or gait(amplitude)
+        ran.append(middle)
         if abs(middle[3] - target) <= SPEED_TOLERANCE * target:
-            return middle
+            return middle, ran
         if (middle[3] < target) == (low[3] < target):
             low = middle
         else:
             high = middle
-    return None
+    return None, ran
 
 
 def brackets(rows: list[Gait], target: float) -> list[tuple[Gait, Gait, float]]:
@@ -99,20 +164,21 @@ def brackets(rows: list[Gait], target: float) -> list[tuple[Gait, Gait, float]]:
     return found
 
 
+def load_cache(cache: Path | None) -> dict[str, Gait]:
+    """The gaits of earlier runs by key (empty without a cache file)."""
+    if cache is None or not cache.is_file():
+        return {}
+    return {key: tuple(value) for key, value in json.loads(cache.read_text()).items()}  # type: ignore[misc]
+
+
 def cached_map(
-    pool: ProcessPoolExecutor, cases: list[tuple[str, float, float]], cache: Path | None
+    pool: ProcessPoolExecutor, cases: list[tuple[str, float, float]], known: dict[str, Gait]
 ) -> list[Gait]:
-    """gait() of every case, reading and extending the JSON ``cache`` of earlier runs."""
-    known: dict[str, Gait] = {}
-    if cache is not None and cache.is_file():
-        known = {key: tuple(value) for key, value in json.loads(cache.read_text()).items()}  # type: ignore[misc]
-    key = "{}|{!r}|{!r}".format
-    missing = [case for case in cases if key(*case) not in known]
+    """gait() of every case, taking the ``known`` ones and adding the others to it."""
+    missing = [case for case in cases if _key(case) not in known]
     for case, row in zip(missing, pool.map(gait, missing), strict=True):
-        known[key(*case)] = row
-    if cache is not None:
-        write_json(cache, known)
-    return [known[key(*case)] for case in cases]
+        known[_key(case)] = row
+    return [known[_key(case)] for case in cases]
 
 
 def print_gaits(rows: list[Gait]) -> None:
@@ -141,6 +207,15 @@ def main() -> None:
     )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--cache", type=Path, help="JSON file of finished gaits, read and extended")
+    parser.add_argument(
+        "--optimise",
+        nargs="*",
+        type=float,
+        default=[],
+        metavar="U_T",
+        help="targets at which to optimise the held waveform of the best square gait",
+    )
+    parser.add_argument("--evaluations", type=int, default=300, help="per optimised target")
     args = parser.parse_args()
     if max(args.amplitudes) > TORQUE_LIMIT or min(args.amplitudes) <= 0:
         parser.error(f"amplitudes must lie in (0, {TORQUE_LIMIT}]")
@@ -155,9 +230,15 @@ def main() -> None:
     ]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = cached_map(pool, cases, args.cache)
+        known = load_cache(args.cache)
+        rows = cached_map(pool, cases, known)
         straddles = [case for target in TARGETS for case in brackets(rows, target)]
-        refined = list(pool.map(refine, straddles))
+        results = list(pool.map(refine, [(*case, known) for case in straddles]))
+        refined = [result for result, _ in results]
+        for _, ran in results:
+            known.update((_key(row[:3]), row) for row in ran)  # type: ignore[arg-type]
+        if args.cache is not None:
+            write_json(args.cache, known)
     print(
         f"# {describe()}; {len(rows)} gaits and {len(straddles)} brackets refined "
         f"in {time.perf_counter() - start:.0f} s"
@@ -168,6 +249,7 @@ def main() -> None:
     print("of u_t, the least swing first; brackets that closed across a jump are 'jumps':")
     print("\n| u_t [BL/s] | least swing [rad] | gait (family, f, A, u0) | next | jumps | bar |")
     print("|---:|---:|---|---|---:|---|")
+    squares: dict[float, Gait | None] = {}
     for target in TARGETS:
         near = [r for r in rows if abs(r[3] - target) <= SPEED_TOLERANCE * target]
         near += [r for (_, _, t), r in zip(straddles, refined, strict=True) if t == target and r]
@@ -178,10 +260,24 @@ def main() -> None:
             print(f"| {target:g} | none swims at it | | | {jumps} | |")
             continue
         near.sort(key=lambda r: r[4])
+        squares[target] = next((r for r in near if r[0] == "square"), None)
         label = [f"{r[0]}, {r[1]:.3g} rad/s, A = {r[2]:.3g}, u0 = {r[3]:.3f}" for r in near[:2]]
         following = f"{near[1][4]:.3f} ({label[1]})" if len(near) > 1 else ""
         verdict = "reachable" if near[0][4] <= HEADING_BAR else "above the bar"
         print(f"| {target:g} | {near[0][4]:.3f} | {label[0]} | {following} | {jumps} | {verdict} |")
+
+    cases = [(t, start, args.evaluations) for t in args.optimise if (start := squares.get(t))]
+    if not cases:
+        return
+    with ProcessPoolExecutor(args.workers) as pool:
+        found = list(pool.map(optimise, cases))
+    print("\nThe held waveform of the best square gait's stroke, optimised (Powell):")
+    print("\n| u_t | start: square | u0, swing | optimised u0, swing | half stroke [torque] |")
+    print("|---:|---|---|---|---|")
+    for target, start, u0, swing, half in found:
+        gait_cells = f"{start[1]:.3g} rad/s, A = {start[2]:.3g} | {start[3]:.3f}, {start[4]:.3f}"
+        held = ", ".join(f"{value:.2f}" for value in half)
+        print(f"| {target:g} | {gait_cells} | {u0:.3f}, {swing:.3f} | {held} |")
 
 
 if __name__ == "__main__":
