@@ -45,6 +45,19 @@ def _local(
 
 
 @numba.njit(cache=True)
+def _seen_from(
+    px: float, py: float, nodes: np.ndarray, j: int
+) -> tuple[float, float, float, float, float, float]:
+    """(X1, Y, l, r1, r2, theta2 - theta1): the point (px, py) seen from panel j of
+    ``nodes`` (the module's symbols)."""
+    x1, yl, length = _local(px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1])
+    x2 = x1 - length
+    r1 = math.sqrt(x1 * x1 + yl * yl)
+    r2 = math.sqrt(x2 * x2 + yl * yl)
+    return x1, yl, length, r1, r2, math.atan2(yl, x2) - math.atan2(yl, x1)
+
+
+@numba.njit(cache=True)
 def potential_matrices(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Potential at each control point (panel midpoint) of unit panels of the body.
 
@@ -62,17 +75,12 @@ def potential_matrices(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         px = 0.5 * (nodes[i, 0] + nodes[i + 1, 0])
         py = 0.5 * (nodes[i, 1] + nodes[i + 1, 1])
         for j in range(n):
-            x1, yl, length = _local(
-                px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
-            )
+            x1, yl, length, r1, r2, angle = _seen_from(px, py, nodes, j)
             if i == j:
                 source[i, j] = length * (math.log(0.5 * length) - 1.0) / _TWO_PI
                 doublet[i, j] = 0.0
                 continue
             x2 = x1 - length
-            r1 = math.sqrt(x1 * x1 + yl * yl)
-            r2 = math.sqrt(x2 * x2 + yl * yl)
-            angle = math.atan2(yl, x2) - math.atan2(yl, x1)
             source[i, j] = (x1 * math.log(r1) - x2 * math.log(r2) - length + yl * angle) / _TWO_PI
             doublet[i, j] = angle / _TWO_PI
     return source, doublet
@@ -99,12 +107,8 @@ def doublet_moments(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         for j in range(n):
             if i == j:
                 continue
-            x1, yl, length = _local(
-                px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1]
-            )
-            x2 = x1 - length
-            log_ratio = 0.5 * math.log((x2 * x2 + yl * yl) / (x1 * x1 + yl * yl))
-            angle = math.atan2(yl, x2) - math.atan2(yl, x1)
+            x1, yl, length, r1, r2, angle = _seen_from(px, py, nodes, j)
+            log_ratio = math.log(r2 / r1)
             ramp[i, j] = (yl * log_ratio + x1 * angle) / (_TWO_PI * length)
             square[i, j] = (
                 yl * length - yl * yl * angle + 2.0 * x1 * yl * log_ratio + x1 * x1 * angle
