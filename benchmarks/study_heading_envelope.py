@@ -16,8 +16,14 @@ target speed, the amplitude between them is bisected until a gait swims within 2
 a bracket that closes without one is a jump between two branches of limit cycles (the
 swimmer has a slow and a fast one), and that curve has no gait at that speed.
 
+With ``--optimise U_T ...`` it then starts from the best square gait at each of those targets
+and lets Powell's method choose the torque held in every control interval of its half stroke
+(bounded to the torque limit, the other half the negative), for the least swing at a speed
+within 2 % of the target: a wider family than the two waves, at one stroke rate.
+
 Run: ``.venv/bin/python benchmarks/study_heading_envelope.py --cache
-runs/heading-envelope.json`` (about 25 min on 2 cores; the cache keeps the finished scan).
+runs/heading-envelope.json --optimise 1.0 1.5`` (about 28 min on 2 cores for the scan and the
+brackets, which the cache keeps, and 25 min for the two optimisations).
 Not a speed benchmark: ``./dev bench`` does not run it.
 """
 
@@ -51,43 +57,41 @@ MAX_BISECTIONS = 7  # amplitude halvings of a bracket before it counts as a jump
 Gait = tuple[str, float, float, float, float, float]
 
 
-def gait(case: tuple[str, float, float]) -> Gait:
-    """One gait from rest on the swimmer: drift is the mean yaw rate of the window, which the
-    swing leaves out (a symmetric gait's is 0 up to the transient)."""
-    family, frequency, amplitude = case
+def swim(torques: np.ndarray) -> tuple[float, float, float]:
+    """(u0, swing, drift) of the swimmer from rest holding ``torques`` (P,) over consecutive
+    control intervals, repeated, for LIMIT_CYCLE_DURATION: u0 and the swing over the last
+    LIMIT_CYCLE_WINDOW; drift [rad/s] is the window's mean yaw rate, which the swing leaves
+    out (a symmetric gait's is 0 up to the transient)."""
     swimmer = Swimmer(control_dt=CONTROL_DT)
     steps = round(LIMIT_CYCLE_DURATION / CONTROL_DT)
     keep = round(LIMIT_CYCLE_WINDOW / CONTROL_DT)
     u = np.empty(keep)
     theta = np.empty(keep)
     for k in range(steps):
-        wave = math.sin(frequency * (k + 0.5) * CONTROL_DT)  # mid-interval: odd half-waves
-        swimmer.step(amplitude * (math.copysign(1.0, wave) if family == "square" else wave))
-        if k >= steps - keep:
-            u[k - steps + keep], theta[k - steps + keep] = swimmer.u, swimmer.theta
-    t = np.arange(keep) * CONTROL_DT
-    drift = float(np.polyfit(t, theta, 1)[0])
-    swing = float(np.mean(np.abs(theta - drift * t - np.median(theta - drift * t))))
-    return family, frequency, amplitude, float(np.mean(u)), swing, drift
-
-
-def held_wave(half: np.ndarray) -> tuple[float, float]:
-    """(u0, swing) of the stroke that holds ``half`` (K,) over K control intervals and then
-    -half over the next K, repeated from rest (as :func:`gait`)."""
-    wave = np.concatenate([half, -half])
-    swimmer = Swimmer(control_dt=CONTROL_DT)
-    steps = round(LIMIT_CYCLE_DURATION / CONTROL_DT)
-    keep = round(LIMIT_CYCLE_WINDOW / CONTROL_DT)
-    u = np.empty(keep)
-    theta = np.empty(keep)
-    for k in range(steps):
-        swimmer.step(float(wave[k % wave.size]))
+        swimmer.step(float(torques[k % torques.size]))
         if k >= steps - keep:
             u[k - steps + keep], theta[k - steps + keep] = swimmer.u, swimmer.theta
     t = np.arange(keep) * CONTROL_DT
     drift = float(np.polyfit(t, theta, 1)[0])
     trimmed = theta - drift * t
-    return float(np.mean(u)), float(np.mean(np.abs(trimmed - np.median(trimmed))))
+    return float(np.mean(u)), float(np.mean(np.abs(trimmed - np.median(trimmed)))), drift
+
+
+def gait(case: tuple[str, float, float]) -> Gait:
+    """One gait from rest on the swimmer (:func:`swim`), its torque sampled mid-interval
+    (so that an even number of intervals per stroke gives odd half-waves)."""
+    family, frequency, amplitude = case
+    steps = round(LIMIT_CYCLE_DURATION / CONTROL_DT)
+    wave = np.sin(frequency * (np.arange(steps) + 0.5) * CONTROL_DT)
+    torques = amplitude * (np.where(wave >= 0.0, 1.0, -1.0) if family == "square" else wave)
+    return family, frequency, amplitude, *swim(torques)
+
+
+def held_wave(half: np.ndarray) -> tuple[float, float]:
+    """(u0, swing) of the stroke that holds ``half`` (K,) over K control intervals and then
+    -half over the next K, repeated from rest (:func:`swim`)."""
+    u0, swing, _ = swim(np.concatenate([half, -half]))
+    return u0, swing
 
 
 def optimise(case: tuple[float, Gait, int]) -> tuple[float, Gait, float, float, np.ndarray]:
