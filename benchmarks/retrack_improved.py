@@ -11,7 +11,7 @@ the stage summary's ``tracks`` and the report's track table. Training, the grid 
 other stages are left as they are.
 
 Run: ``.venv/bin/python benchmarks/retrack_improved.py docs/results/full policies/full``
-(about 4 min on 2 cores). Not a speed benchmark: ``./dev bench`` does not run it.
+(about 5 min on 2 cores). Not a speed benchmark: ``./dev bench`` does not run it.
 """
 
 from __future__ import annotations

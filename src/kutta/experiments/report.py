@@ -364,11 +364,11 @@ def improved_track_rows(summary: dict[str, Any]) -> list[str]:
         "| k [1/s] | k_h [1/s] | path | floor [BL] | above the floor [BL] | progress vs u_ref |",
         "|---|---|---|---|---|---|",
     ]
-    for loops, per_path in tracks.items():  # keys "k=K" or "k=K,k_h=H"
-        gains = dict(item.split("=") for item in loops.split(","))
-        labels = f"{gains['k']} | {gains.get('k_h', '0')}"
+    for per_path in tracks.values():
         for name, per_seed in per_path.items():
             metrics = list(per_seed.values())
+            gains = (metrics[0]["speed_gain"], metrics[0].get("heading_gain", 0.0))
+            labels = " | ".join(f"{gain:g}" for gain in gains)
             floor = _spread([m["ideal_mean_cross_track"] for m in metrics], spec=".2f")
             above = [m["mean_cross_track"] - m["ideal_mean_cross_track"] for m in metrics]
             progress = [100 * relative_progress_speed(m) for m in metrics]

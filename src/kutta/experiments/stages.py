@@ -375,10 +375,10 @@ def fig9(context: Context) -> dict[str, Any]:
     summary: dict[str, Any] = {name: {} for name in BUILTIN_PATHS}
     planned = [(seed, name) for seed in range(context.budget.seeds) for name in BUILTIN_PATHS]
     cases = []
+    seconds = context.budget.tracking_seconds
     for seed, name in planned:
         run = context.out / runs.SWIMMER_STAGE / runs.run_name(runs.transfer_family("low"), seed)
         out = directory / name if seed == 0 else directory / f"s{seed}" / name
-        seconds = context.budget.tracking_seconds
         cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, 0.0, 0.0))
     with context.counter("[fig9] paths", len(cases)) as done:
         records = context.executor.map_scheduled(_track_case, cases, on_done=done)
@@ -479,10 +479,12 @@ def improved(context: Context) -> dict[str, Any]:
     }
 
 
-def track_set_name(gain: float, heading_gain: float) -> str:
-    """The key of a track set in the improved stage's summary, ``"k=K"`` or
-    ``"k=K,k_h=H"`` (the folder under ``tracks/`` is ``kK`` or ``kK-hH``)."""
-    return f"k={gain:g}" + (f",k_h={heading_gain:g}" if heading_gain else "")
+def track_set_names(gain: float, heading_gain: float) -> tuple[str, str]:
+    """(key in the improved stage's summary, folder under ``tracks/``) of a track set:
+    ``("k=K", "kK")`` or, with a heading trim, ``("k=K,k_h=H", "kK-hH")``."""
+    if not heading_gain:
+        return f"k={gain:g}", f"k{gain:g}"
+    return f"k={gain:g},k_h={heading_gain:g}", f"k{gain:g}-h{heading_gain:g}"
 
 
 def improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
@@ -490,7 +492,7 @@ def improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
     and the figure-eight) with each of :data:`IMPROVED_TRACK_LOOPS`: the paper's tracker
     (k = 0), the speed loop (:data:`IMPROVED_SPEED_GAIN`) and the speed loop with the
     heading trim (:data:`IMPROVED_HEADING_GAIN`), into ``tracks/kK[-hH]/sSEED/PATH``.
-    Returns ``{track_set_name(k, k_h): {path: {"sSEED": metrics}}}``."""
+    Returns ``{key: {path: {"sSEED": metrics}}}``, the keys of :func:`track_set_names`."""
     from kutta.experiments.track_checkpoint import TRACKING_PATHS
 
     planned = [
@@ -501,16 +503,15 @@ def improved_tracks(context: Context, directory: Path) -> dict[str, Any]:
     ]
     cases: list[tuple[str, str, str, float, float, float]] = []
     summary: dict[str, dict[str, dict[str, Any]]] = {}
+    seconds = context.budget.tracking_seconds
     for (gain, heading_gain), seed, name in planned:
         run = directory / runs.run_name(runs.IMPROVED_TRANSFER, seed)
-        folder = f"k{gain:g}" + (f"-h{heading_gain:g}" if heading_gain else "")
-        out = directory / "tracks" / folder / f"s{seed}" / name
-        seconds = context.budget.tracking_seconds
+        out = directory / "tracks" / track_set_names(gain, heading_gain)[1] / f"s{seed}" / name
         cases.append((str(runs.best_checkpoint(run)), name, str(out), seconds, gain, heading_gain))
     with context.counter(f"[{runs.IMPROVED_STAGE}] paths", len(cases)) as done:
         records = context.executor.map_scheduled(_track_case, cases, on_done=done)
     for (loops, seed, name), record in zip(planned, records, strict=True):
-        per_path = summary.setdefault(track_set_name(*loops), {}).setdefault(name, {})
+        per_path = summary.setdefault(track_set_names(*loops)[0], {}).setdefault(name, {})
         per_path[f"s{seed}"] = record["metrics"]
     return summary
 

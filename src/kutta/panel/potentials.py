@@ -135,13 +135,14 @@ def quadratic_doublet(nodes: np.ndarray, doublet: np.ndarray) -> np.ndarray:
     lengths = np.hypot(*np.diff(nodes, axis=0).T)
     n = lengths.shape[0]
     s = np.cumsum(lengths) - 0.5 * lengths
+    columns, weights = derivative_stencil(lengths)  # the same parabolas, never across the TE
     slope = np.zeros((n, n))  # a = slope @ phi
     curvature = np.zeros((n, n))  # b = curvature @ phi
     for j in range(n):
-        centre = min(max(j, 1), n - 2)
-        index = np.array([centre - 1, centre, centre + 1])
-        slope[j, index] = lengths[j] * _lagrange_derivative(s[index], s[j])
-        curvature[j, index] = 0.5 * lengths[j] ** 2 * _lagrange_second_derivative(s[index])
+        slope[j, columns[j]] = lengths[j] * weights[j]
+        curvature[j, columns[j]] = (
+            0.5 * lengths[j] ** 2 * _lagrange_second_derivative(s[columns[j]])
+        )
     ramp, square = doublet_moments(nodes)
     return np.asarray(
         doublet + (ramp - 0.5 * doublet) @ slope + (square - ramp + 0.25 * doublet) @ curvature

@@ -87,17 +87,22 @@ def test_the_relative_progress_speed_is_progress_over_u_ref() -> None:
 def test_the_improved_track_rows_name_both_loops_gains() -> None:
     from kutta.experiments.report import improved_track_rows
 
-    def metrics(cross_track: float) -> dict[str, float]:
+    def metrics(cross_track: float, gains: tuple[float, float]) -> dict[str, float]:
         return {
+            "speed_gain": gains[0],
+            "heading_gain": gains[1],
             "ideal_mean_cross_track": 0.5,
             "mean_cross_track": cross_track,
             "mean_progress_speed": 0.98,
             "mean_progress_speed_bias": -0.02,
         }
 
+    trimmed = (0.05, 0.05)
     tracks = {
-        "k=0": {"line": {"s0": metrics(0.6), "s1": metrics(0.9)}},
-        "k=0.05,k_h=0.05": {"line": {"s0": metrics(0.7), "s1": metrics(0.8), "s2": metrics(1.0)}},
+        "k=0": {"line": {"s0": metrics(0.6, (0.0, 0.0)), "s1": metrics(0.9, (0.0, 0.0))}},
+        "k=0.05,k_h=0.05": {
+            "line": {f"s{k}": metrics(x, trimmed) for k, x in enumerate((0.7, 0.8, 1.0))}
+        },
     }
     rows = improved_track_rows({"tracks": tracks})
     assert "| 0 | 0 | line | 0.50 [0.50, 0.50] | +0.25 [+0.10, +0.40] | -2.0 [-2.0, -2.0] % |" in (
